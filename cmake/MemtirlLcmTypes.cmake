@@ -1,0 +1,65 @@
+# memtirl_add_lcmtypes(<name> FILES a_t.lcm ...)
+#
+# Generates C, C++ and Java bindings for the given LCM type files at build
+# time and defines:
+#   <name>_c    static library of the C bindings (links lcm)
+#   <name>_cpp  interface library with the C++ headers
+#   <name>_jar  target building <name>.jar for lcm-spy (LCM_TYPES_JAR_<name>)
+# Debian's lcm-gen 1.3.1 exits 0 even when it fails and does not create output
+# folders, so the generation step (cmake/run_lcm_gen.cmake) creates the folders
+# and fails the build if any expected file was not written.
+function(memtirl_add_lcmtypes name)
+  cmake_parse_arguments(ARG "" "PACKAGE" "FILES" ${ARGN})
+  if(NOT ARG_PACKAGE)
+    set(ARG_PACKAGE memtirl)
+  endif()
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/gen)
+  set(c_sources "")
+  set(c_headers "")
+  set(cpp_headers "")
+  set(java_sources "")
+  set(lcm_files "")
+  foreach(f ${ARG_FILES})
+    get_filename_component(abs ${f} ABSOLUTE)
+    get_filename_component(base ${f} NAME_WE)
+    list(APPEND lcm_files ${abs})
+    list(APPEND c_sources ${out}/c/${ARG_PACKAGE}_${base}.c)
+    list(APPEND c_headers ${out}/c/${ARG_PACKAGE}_${base}.h)
+    list(APPEND cpp_headers ${out}/cpp/${ARG_PACKAGE}/${base}.hpp)
+    list(APPEND java_sources ${out}/java/${ARG_PACKAGE}/${base}.java)
+  endforeach()
+  set(expected ${c_sources} ${c_headers} ${cpp_headers} ${java_sources})
+  add_custom_command(
+    OUTPUT ${expected}
+    COMMAND ${CMAKE_COMMAND} -DLCM_GEN=${LCM_GEN_EXECUTABLE} -DOUT=${out}
+            "-DLCM_FILES=${lcm_files}" "-DEXPECTED=${expected}"
+            -P ${PROJECT_SOURCE_DIR}/cmake/run_lcm_gen.cmake
+    DEPENDS ${lcm_files} ${PROJECT_SOURCE_DIR}/cmake/run_lcm_gen.cmake
+    COMMENT "lcm-gen: ${name} (C, C++, Java)"
+    VERBATIM)
+
+  add_library(${name}_c STATIC ${c_sources})
+  target_include_directories(${name}_c PUBLIC ${out}/c)
+  target_link_libraries(${name}_c PUBLIC PkgConfig::LCM)
+  # Generated code is not ours to fix.
+  target_compile_options(${name}_c PRIVATE -Wno-unused-parameter -Wno-sign-compare)
+
+  add_custom_target(${name}_cpp_gen DEPENDS ${cpp_headers})
+  add_library(${name}_cpp INTERFACE)
+  add_dependencies(${name}_cpp ${name}_cpp_gen)
+  target_include_directories(${name}_cpp INTERFACE ${out}/cpp)
+  target_link_libraries(${name}_cpp INTERFACE PkgConfig::LCM)
+
+  set(jar ${CMAKE_BINARY_DIR}/share/java/${name}.jar)
+  add_custom_command(
+    OUTPUT ${jar}
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${out}/classes
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${out}/classes ${CMAKE_BINARY_DIR}/share/java
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d ${out}/classes ${java_sources}
+    COMMAND ${Java_JAR_EXECUTABLE} cf ${jar} -C ${out}/classes .
+    DEPENDS ${java_sources}
+    COMMENT "javac: ${name}.jar for lcm-spy"
+    VERBATIM)
+  add_custom_target(${name}_jar ALL DEPENDS ${jar})
+  set(LCM_TYPES_JAR_${name} ${jar} CACHE INTERNAL "")
+endfunction()
