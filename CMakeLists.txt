@@ -43,7 +43,11 @@ endif()
 # Each process lives in its own folder; the top level only wires them up.
 add_subdirectory(lcmtypes)
 add_subdirectory(domain)
-foreach(dir learner simulator executor tools tests)
+# MEMTIRL_COMPONENTS lets a developer build one part alone while another is
+# being reworked.
+set(MEMTIRL_COMPONENTS "learner;simulator;executor;tools;tests" CACHE STRING
+    "Top-level folders to build besides lcmtypes and domain")
+foreach(dir ${MEMTIRL_COMPONENTS})
   if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -1,0 +1,6 @@
+# Tools: the experiment drivers, the command-line client, and shell wrappers.
+foreach(sub experiment cli octomap)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()
