@@ -1,0 +1,4 @@
+add_test(NAME tools.lcm_spy_lists_types
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm_spy_lists_types.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} 7690)
+set_tests_properties(tools.lcm_spy_lists_types PROPERTIES LABELS integration TIMEOUT 60)
