@@ -3,9 +3,11 @@
 
 #include <cmath>
 #include <set>
+#include <vector>
 
 extern "C" {
 #include "memtirl/onion_mdp.h"
+#include "memtirl/behaviours.h"
 }
 
 namespace {
@@ -221,6 +223,94 @@ TEST(OnionMdp, Names)
     char buf[128];
     EXPECT_STREQ(om_state_name(om_start_state(), buf, sizeof buf),
                  "onion=conveyor pred=unknown gripper=home list=unavailable");
+}
+
+}  // namespace
+
+namespace {
+
+// Independent check (plain value iteration in the test, not the learner's
+// solvers): the two published weight vectors produce the two behaviours.
+std::vector<int> optimal_policy(const double *w)
+{
+    std::vector<double> V(OM_NUM_STATES, 0.0), Vn(OM_NUM_STATES);
+    std::vector<int> pol(OM_NUM_STATES, -1);
+    for (int it = 0; it < 3000; ++it) {
+        for (int s = 0; s < OM_NUM_STATES; ++s) {
+            double best = -1e300;
+            for (int a = 0; a < OM_NUM_ACTIONS; ++a) {
+                om_outcome_t o[OM_MAX_OUTCOMES];
+                int n = om_transition(s, a, o);
+                if (n < 0)
+                    continue;
+                double q = 0;
+                for (int i = 0; i < n; ++i) {
+                    double phi[OM_NUM_FEATURES];
+                    om_features(s, a, o[i].next_state, phi);
+                    double r = 0;
+                    for (int k = 0; k < OM_NUM_FEATURES; ++k)
+                        r += phi[k] * w[k];
+                    q += o[i].prob * (r + 0.99 * V[o[i].next_state]);
+                }
+                if (q > best + 1e-12) {
+                    best = q;
+                    pol[s] = a;
+                }
+            }
+            Vn[s] = best;
+        }
+        V.swap(Vn);
+    }
+    return pol;
+}
+
+std::set<int> reachable(const std::vector<int> &pol, int mode)
+{
+    double p[OM_NUM_STATES];
+    om_start_distribution(mode, p);
+    std::set<int> seen;
+    std::vector<int> stack;
+    for (int s = 0; s < OM_NUM_STATES; ++s)
+        if (p[s] > 0 && seen.insert(s).second)
+            stack.push_back(s);
+    while (!stack.empty()) {
+        int s = stack.back();
+        stack.pop_back();
+        om_outcome_t o[OM_MAX_OUTCOMES];
+        int n = om_transition(s, pol[s], o);
+        for (int i = 0; i < n; ++i)
+            if (seen.insert(o[i].next_state).second)
+                stack.push_back(o[i].next_state);
+    }
+    return seen;
+}
+
+TEST(OnionMdp, PublishedWeightsGiveTheTwoBehaviours)
+{
+    om_behaviour_set_t set;
+    om_behaviours_default(&set);
+    const int U = OM_PRED_UNKNOWN, B = OM_PRED_BLEMISHED, G = OM_PRED_UNBLEMISHED;
+    auto pip = optimal_policy(set.items[0].weights);
+    EXPECT_EQ(pip[idx(0, U, 3, 2)], OM_ACT_PICK);
+    EXPECT_EQ(pip[idx(3, U, 3, 2)], OM_ACT_INSPECT_AFTER_PICKING);
+    EXPECT_EQ(pip[idx(1, B, 1, 2)], OM_ACT_PLACE_IN_BIN);
+    EXPECT_EQ(pip[idx(1, G, 1, 2)], OM_ACT_PLACE_ON_CONVEYOR);
+    EXPECT_EQ(pip[idx(2, B, 2, 2)], OM_ACT_CLAIM_NEW_ONION);
+    EXPECT_EQ(pip[idx(4, G, 0, 2)], OM_ACT_CLAIM_NEW_ONION);
+    auto rpp = optimal_policy(set.items[1].weights);
+    EXPECT_EQ(rpp[idx(0, U, 3, 2)], OM_ACT_INSPECT_WITHOUT_PICKING);
+    EXPECT_EQ(rpp[idx(0, B, 3, 1)], OM_ACT_PICK);
+    EXPECT_EQ(rpp[idx(3, B, 3, 1)], OM_ACT_PLACE_IN_BIN);
+    EXPECT_EQ(rpp[idx(2, B, 2, 1)], OM_ACT_CLAIM_NEXT_IN_LIST);
+    EXPECT_EQ(rpp[idx(2, B, 2, 0)], OM_ACT_CLAIM_NEXT_IN_LIST);
+    EXPECT_EQ(rpp[idx(0, U, 2, 2)], OM_ACT_INSPECT_WITHOUT_PICKING);
+    // Reach counts of the architect's independent numpy model.
+    EXPECT_EQ(reachable(pip, OM_START_SINGLE).size(), 8u);
+    EXPECT_EQ(reachable(rpp, OM_START_SINGLE).size(), 9u);
+    EXPECT_EQ(reachable(pip, OM_START_CONVEYOR_EMPTY_LIST).size(), 21u);
+    EXPECT_EQ(reachable(rpp, OM_START_CONVEYOR_EMPTY_LIST).size(), 24u);
+    EXPECT_EQ(reachable(pip, OM_START_CONVEYOR).size(), 44u);
+    EXPECT_EQ(reachable(rpp, OM_START_CONVEYOR).size(), 42u);
 }
 
 }  // namespace
