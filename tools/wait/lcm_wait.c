@@ -1,0 +1,145 @@
+/* memtirl-lcm-wait: blocks until a message arrives on every given channel,
+ * or until a timeout. Launch scripts and ctest fixtures use it to wait for a
+ * daemon's first status message instead of sleeping.
+ *
+ * One thread: lcm_handle_timeout() on LCM's file descriptor with the time
+ * that remains, so it never busy-waits. */
+#include <getopt.h>
+#include <lcm/lcm.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define MAX_CHANNELS 16
+
+typedef struct wait_state {
+    int num_channels;
+    const char *channels[MAX_CHANNELS];
+    int heard[MAX_CHANNELS];
+    int count; /* messages required per channel */
+    int received[MAX_CHANNELS];
+} wait_state_t;
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)rbuf;
+    wait_state_t *st = user;
+    for (int i = 0; i < st->num_channels; ++i)
+        if (strcmp(channel, st->channels[i]) == 0 && ++st->received[i] >= st->count)
+            st->heard[i] = 1;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: memtirl-lcm-wait [options] CHANNEL [CHANNEL...]\n"
+            "Waits until at least COUNT messages arrived on every CHANNEL.\n\n"
+            "options:\n"
+            "  --lcm-url URL    LCM provider (default: $LCM_DEFAULT_URL, else LCM's default;\n"
+            "                   always use ttl=0)\n"
+            "  --timeout SEC    give up after SEC seconds (default 10)\n"
+            "  --count N        messages needed per channel (default 1)\n"
+            "  -h, --help       this text\n\n"
+            "exit codes: 0 every channel heard; 1 bad usage or LCM failure;\n"
+            "            2 timeout (the channels not heard are printed on stderr);\n"
+            "            3 interrupted by SIGINT/SIGTERM\n");
+}
+
+int main(int argc, char **argv)
+{
+    const char *url = NULL;
+    double timeout = 10.0;
+    wait_state_t st;
+    memset(&st, 0, sizeof st);
+    st.count = 1;
+    static const struct option opts[] = {{"lcm-url", required_argument, 0, 'u'},
+                                         {"timeout", required_argument, 0, 't'},
+                                         {"count", required_argument, 0, 'c'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        char *end = NULL;
+        switch (c) {
+        case 'u': url = optarg; break;
+        case 't':
+            timeout = strtod(optarg, &end);
+            if (!end || *end || !(timeout > 0)) {
+                fprintf(stderr, "memtirl-lcm-wait: --timeout must be a positive number\n");
+                return 1;
+            }
+            break;
+        case 'c':
+            st.count = (int)strtol(optarg, &end, 10);
+            if (!end || *end || st.count < 1) {
+                fprintf(stderr, "memtirl-lcm-wait: --count must be a positive integer\n");
+                return 1;
+            }
+            break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+    if (optind >= argc || argc - optind > MAX_CHANNELS) {
+        fprintf(stderr, "memtirl-lcm-wait: give 1 to %d channels\n", MAX_CHANNELS);
+        usage(stderr);
+        return 1;
+    }
+    lcm_t *lcm = lcm_create(url);
+    if (!lcm) {
+        fprintf(stderr, "memtirl-lcm-wait: cannot create LCM for '%s'\n", url ? url : "(default)");
+        return 1;
+    }
+    for (int i = optind; i < argc; ++i) {
+        st.channels[st.num_channels++] = argv[i];
+        lcm_subscribe(lcm, argv[i], on_message, &st);
+    }
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    double deadline = now_s() + timeout;
+    int rc = 2;
+    while (!g_stop) {
+        int all = 1;
+        for (int i = 0; i < st.num_channels; ++i)
+            all &= st.heard[i];
+        if (all) {
+            rc = 0;
+            break;
+        }
+        double left = deadline - now_s();
+        if (left <= 0)
+            break;
+        int ms = left > 0.2 ? 200 : (int)(left * 1000) + 1;
+        if (lcm_handle_timeout(lcm, ms) < 0) {
+            fprintf(stderr, "memtirl-lcm-wait: LCM receive failed\n");
+            rc = 1;
+            break;
+        }
+    }
+    if (g_stop && rc != 0)
+        rc = 3;
+    if (rc == 2)
+        for (int i = 0; i < st.num_channels; ++i)
+            if (!st.heard[i])
+                fprintf(stderr, "memtirl-lcm-wait: nothing on %s within %.1f s\n", st.channels[i],
+                        timeout);
+    lcm_destroy(lcm);
+    return rc;
+}
