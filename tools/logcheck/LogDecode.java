@@ -1,0 +1,74 @@
+// memtirl-log-decode: decodes every event of an LCM log with lcm-spy's own
+// type lookup (lcm.spy.LCMTypeDatabase over the classpath), so a clean run
+// means lcm-spy decodes every channel of that log. Prints one line per
+// channel; exit 0 when every event of every channel decoded, 1 otherwise,
+// 2 on bad usage or an unreadable log.
+import java.io.DataInputStream;
+import java.io.ByteArrayInputStream;
+import java.io.EOFException;
+import java.lang.reflect.Constructor;
+import java.util.Map;
+import java.util.TreeMap;
+
+public class LogDecode {
+    static final class Counts {
+        long decoded, failed, unknown;
+        String type = "?";
+    }
+
+    public static void main(String[] args) throws Exception {
+        if (args.length != 1 || args[0].equals("--help") || args[0].equals("-h")) {
+            System.err.println("usage: memtirl-log-decode LOGFILE\n"
+                + "Decodes every event with lcm-spy's type database; prints per-channel counts.\n"
+                + "exit codes: 0 all decoded; 1 some event failed or had an unknown type; 2 usage/IO error");
+            System.exit(args.length == 1 ? 0 : 2);
+        }
+        lcm.logging.Log log;
+        try {
+            log = new lcm.logging.Log(args[0], "r");
+        } catch (java.io.IOException e) {
+            System.err.println("memtirl-log-decode: cannot open " + args[0] + ": " + e.getMessage());
+            System.exit(2);
+            return;
+        }
+        lcm.spy.LCMTypeDatabase db = new lcm.spy.LCMTypeDatabase();
+        Map<String, Counts> channels = new TreeMap<>();
+        while (true) {
+            lcm.logging.Log.Event ev;
+            try {
+                ev = log.readNext();
+            } catch (EOFException e) {
+                break;
+            }
+            Counts c = channels.computeIfAbsent(ev.channel, k -> new Counts());
+            if (ev.data.length < 8) {
+                c.failed++;
+                continue;
+            }
+            long fp = new DataInputStream(new ByteArrayInputStream(ev.data)).readLong();
+            Class<?> cls = db.getClassByFingerprint(fp);
+            if (cls == null) {
+                c.unknown++;
+                continue;
+            }
+            c.type = cls.getName();
+            try {
+                Constructor<?> ctor = cls.getConstructor(byte[].class);
+                ctor.newInstance((Object) ev.data);
+                c.decoded++;
+            } catch (Exception e) {
+                c.failed++;
+            }
+        }
+        boolean ok = !channels.isEmpty();
+        for (Map.Entry<String, Counts> e : channels.entrySet()) {
+            Counts c = e.getValue();
+            System.out.printf("%-22s %-34s decoded %d  failed %d  unknown-type %d%n", e.getKey(),
+                              c.type, c.decoded, c.failed, c.unknown);
+            ok &= c.failed == 0 && c.unknown == 0;
+        }
+        if (channels.isEmpty())
+            System.out.println("memtirl-log-decode: the log holds no events");
+        System.exit(ok ? 0 : 1);
+    }
+}
