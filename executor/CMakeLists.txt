@@ -1,0 +1,14 @@
+# memtirl-executor: C11 library (mapping, targets, models, demonstrations,
+# outcomes; no LCM traffic) and the daemon that drives the simulated arm.
+add_library(memtirl_executor STATIC src/executor.c src/wire.c)
+target_include_directories(memtirl_executor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(memtirl_executor PUBLIC memtirl_domain memtirl_lcmtypes_c m)
+
+add_executable(memtirl-executor src/main.c)
+target_link_libraries(memtirl-executor PRIVATE memtirl_executor)
+
+if(MEMTIRL_BUILD_TESTS)
+  add_executable(executor_tests tests/executor_test.cpp)
+  target_link_libraries(executor_tests PRIVATE memtirl_executor GTest::gtest_main)
+  gtest_discover_tests(executor_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endif()

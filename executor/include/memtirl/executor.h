@@ -1,0 +1,207 @@
+/**
+ * @file executor.h
+ * @brief The pure parts of memtirl-executor: mapping the simulator's world to
+ *        the onion MDP, resolving action targets, validating and holding
+ *        policy tables, recording demonstrations, and sorting outcomes.
+ *
+ * Nothing here talks to LCM or keeps hidden state; every buffer is a fixed
+ * size taken from the message maxima, so the daemon's memory is bounded.
+ * docs/executor.md describes the mapping and every choice made here.
+ */
+#ifndef MEMTIRL_EXECUTOR_H
+#define MEMTIRL_EXECUTOR_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "memtirl/onion_mdp.h"
+#include "memtirl/trajectory.h"
+#include "memtirl_batch_result_t.h"
+#include "memtirl_learned_model_t.h"
+#include "memtirl_world_state_t.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EX_MAX_ONIONS 64       /* world_state_t.MAX_ONIONS */
+#define EX_MAX_BEHAVIOURS 16   /* learned_model_t.MAX_BEHAVIOURS */
+#define EX_MAX_STEPS 1000      /* demonstration_t.MAX_STEPS */
+#define EX_NAME_MAX 64
+#define EX_LOCATION_GONE 5     /* onion_t.LOCATION_GONE */
+
+/** One onion of a world snapshot. */
+typedef struct ex_onion {
+    int32_t id;
+    int8_t location;   /* onion_t.LOCATION_* */
+    int8_t prediction; /* onion_t.PREDICTION_* */
+} ex_onion_t;
+
+/** A validated, fixed-size copy of one WORLD_STATE message. */
+typedef struct ex_world {
+    int64_t utime;
+    int64_t seq;
+    int64_t sim_utime;
+    int64_t run_id;
+    int32_t batch_id;
+    int8_t paused;
+    int8_t arm_busy;
+    int64_t active_command_id;
+    int8_t gripper;    /* GRIPPER_* */
+    int32_t held_onion;
+    int8_t list_status; /* LIST_* */
+    int32_t list_length;
+    int32_t blemished_list[EX_MAX_ONIONS];
+    int32_t num_onions;
+    ex_onion_t onions[EX_MAX_ONIONS];
+} ex_world_t;
+
+/**
+ * Checks a decoded WORLD_STATE (sizes within maxima, every factor in range,
+ * onion ids unique, list ids present, held onion consistent) and copies it
+ * into @p out. Returns 0, or -1 with the reason in @p err.
+ */
+int ex_world_from_msg(const memtirl_world_state_t *msg, ex_world_t *out, char *err, size_t errlen);
+
+/** Index of onion @p id in @p w, or -1 when absent. */
+int ex_world_find(const ex_world_t *w, int32_t id);
+
+/* Results of ex_map_state(). */
+enum ex_map_status {
+    EX_MAP_OK = 0,
+    EX_MAP_NO_FOCUS = -1,     /* no onion is in focus */
+    EX_MAP_FOCUS_GONE = -2,   /* the onion in focus left the world */
+    EX_MAP_INCONSISTENT = -3  /* the factors form no MDP state (e.g. held onion, gripper elsewhere) */
+};
+
+/**
+ * Maps the world to the MDP state of the onion in focus: onion location and
+ * prediction from that onion's entry, gripper and list status from the world.
+ * An onion that has left the world after it went into the bin is still in
+ * the bin for the MDP (the bin is absorbing until the next claim), so the
+ * caller passes the focus's last known location and prediction in
+ * @p last_location and @p last_prediction (-1 if unknown).
+ * Returns EX_MAP_OK and writes @p state, or a negative enum ex_map_status.
+ */
+int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last_prediction,
+                 int *state);
+
+/**
+ * Target of ClaimNewOnion: an onion on the conveyor (location ON_CONVEYOR)
+ * whose prediction is still unknown, drawn uniformly with @p rng.
+ * Returns its id, or -1 when there is none.
+ */
+int32_t ex_pick_new_onion(const ex_world_t *w, om_rng_t *rng);
+
+/** Target of ClaimNextInList: the first listed onion still on the conveyor, or -1. */
+int32_t ex_next_in_list(const ex_world_t *w);
+
+/**
+ * The onion an action acts on, as sent in arm_command_t.target_onion:
+ * the claimed onion for the claims (resolved by the caller), -1 for a roll,
+ * the focus for everything else.
+ */
+int32_t ex_command_target(int action, int32_t focus, int32_t claimed);
+
+/** One behaviour of a validated model. */
+typedef struct ex_behaviour {
+    char name[EX_NAME_MAX];
+    int num_features;
+    double weights[64];
+    double mixture_weight;
+    int8_t policy[OM_NUM_STATES];
+} ex_behaviour_t;
+
+/** A validated policy model (LEARNED_MODEL or a policy file). */
+typedef struct ex_model {
+    int64_t model_id;
+    char method[EX_NAME_MAX];
+    int num_behaviours;
+    ex_behaviour_t behaviours[EX_MAX_BEHAVIOURS];
+} ex_model_t;
+
+/**
+ * Validates a decoded LEARNED_MODEL: status OK, 1..MAX_BEHAVIOURS behaviours,
+ * each with exactly OM_NUM_STATES policy entries, each entry -1 or an action
+ * index, feature counts within MAX_FEATURES, every weight and mixture weight
+ * finite, demo arrays within MAX_DEMOS. On success copies it into @p out
+ * (empty names become "behaviour-<i>") and returns 0; else returns -1 with
+ * the first problem in @p err and leaves @p out untouched.
+ */
+int ex_model_from_msg(const memtirl_learned_model_t *msg, ex_model_t *out, char *err, size_t errlen);
+
+/**
+ * Checks that @p buf holds one well-formed LCM encoding of learned_model_t
+ * whose array sizes are within the documented maxima, without allocating.
+ * The generated decoder trusts sizes (it mallocs what the message claims and
+ * leaks on a truncated buffer), so untrusted bytes go through this first.
+ * Returns 0, or -1 with the reason in @p err.
+ */
+int ex_model_check_encoding(const void *buf, size_t len, char *err, size_t errlen);
+
+/** Same check for world_state_t, batch_result_t and arm_result_t encodings. */
+int ex_world_check_encoding(const void *buf, size_t len, char *err, size_t errlen);
+int ex_batch_check_encoding(const void *buf, size_t len, char *err, size_t errlen);
+int ex_arm_result_check_encoding(const void *buf, size_t len, char *err, size_t errlen);
+
+/**
+ * Checks, decodes and validates learned_model_t bytes (a LEARNED_MODEL
+ * message or a file written by memtirl-solve --model-out). Returns 0 or -1.
+ */
+int ex_model_from_bytes(const void *buf, size_t len, ex_model_t *out, char *err, size_t errlen);
+
+/** Reads a policy file (at most 4 MiB) through ex_model_from_bytes(). */
+int ex_model_load_file(const char *path, ex_model_t *out, char *err, size_t errlen);
+
+/**
+ * The action a behaviour takes in @p state. If the table's entry is missing
+ * (-1) or not admissible in @p state, a seeded uniform choice among the
+ * admissible actions replaces it and *@p replaced is set to 1.
+ * Returns the action, or -1 if @p state is out of range.
+ */
+int ex_policy_action(const ex_behaviour_t *b, int state, om_rng_t *rng, int *replaced);
+
+/** A demonstration being recorded: states[0..n] and actions[0..n-1]. */
+typedef struct ex_demo {
+    int n;
+    int16_t states[EX_MAX_STEPS + 1];
+    int8_t actions[EX_MAX_STEPS];
+} ex_demo_t;
+
+/** Starts a demonstration in @p state. Returns 0, or -1 if out of range. */
+int ex_demo_start(ex_demo_t *d, int state);
+
+/**
+ * Appends the step (last state, @p action, @p next). Returns 0; -1 if the
+ * action is not admissible in the last state or the MDP gives the transition
+ * probability 0 (the demonstration is unchanged); -2 if it is full.
+ */
+int ex_demo_append(ex_demo_t *d, int action, int next);
+
+/** Sorting outcome of one behaviour, accumulated over batches. */
+typedef struct ex_outcome {
+    int batches;
+    int tp, fp, fn, tn;
+    int onions_seen;
+    int failed_actions;
+    int pick_place_cycles;
+    int onions_elsewhere; /* onions neither in the bin nor on the conveyor at batch end */
+} ex_outcome_t;
+
+/**
+ * Adds one BATCH_RESULT: TP = blemished in the bin, FP = good in the bin,
+ * FN = blemished not in the bin, TN = good not in the bin (an onion left in
+ * the gripper counts as not binned and in onions_elsewhere).
+ * Returns 0, or -1 if the message is inconsistent (nothing is added).
+ */
+int ex_outcome_add_batch(ex_outcome_t *o, const memtirl_batch_result_t *b);
+
+/** Precision in percent, NaN when nothing was binned. */
+double ex_outcome_precision(const ex_outcome_t *o);
+/** Recall in percent, NaN when no onion was blemished. */
+double ex_outcome_recall(const ex_outcome_t *o);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,1239 @@
+/* memtirl-executor: runs policy tables of the onion-sorting MDP on the
+ * simulated arm.
+ *
+ * One thread. Everything is a sequence of bounded waits: the control loop
+ * sends one ARM_COMMAND, then calls pump_until() with a condition and a
+ * deadline; pump_until() polls LCM's file descriptor with a timeout of at
+ * most 100 ms, dispatches messages to handlers that only validate and copy
+ * into the one state struct, publishes EXECUTOR_STATUS every second, and
+ * returns on the condition, the deadline, a signal, a simulator restart or a
+ * silent simulator. Nothing waits without a deadline.
+ *
+ * Expert mode publishes one DEMONSTRATION (and its DEMONSTRATION_LABEL) per
+ * episode; evaluate mode resets the simulator with a seed for each behaviour,
+ * runs it for a number of batches and publishes SORT_OUTCOME. See --help and
+ * docs/executor.md. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "memtirl/behaviours.h"
+#include "memtirl/executor.h"
+#include "memtirl_arm_command_t.h"
+#include "memtirl_arm_result_t.h"
+#include "memtirl_batch_result_t.h"
+#include "memtirl_demonstration_label_t.h"
+#include "memtirl_demonstration_t.h"
+#include "memtirl_executor_status_t.h"
+#include "memtirl_learned_model_t.h"
+#include "memtirl_sim_control_t.h"
+#include "memtirl_sort_outcome_t.h"
+#include "memtirl_world_state_t.h"
+
+enum exit_code {
+    EXIT_DONE = 0,
+    EXIT_USAGE = 1,
+    EXIT_MODEL = 2,
+    EXIT_SIM = 3,
+    EXIT_SYSTEM = 4,
+};
+
+enum wait_result { W_OK = 0, W_TIMEOUT, W_STOP, W_SIM_LOST, W_RESTART };
+enum step_result { STEP_OK = 0, STEP_BREAK, STEP_STOP, STEP_SIM_LOST, STEP_RESTART, STEP_IDLE };
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+typedef struct options {
+    const char *lcm_url;
+    int mode; /* executor_status_t.MODE_* */
+    int episodes;
+    int steps;
+    int min_steps;
+    uint64_t seed;
+    const char *model_file;
+    const char *experts_file;
+    int batches;
+    int reset_expert;
+    double sim_speed;
+    double result_timeout;
+    double world_timeout;
+    double sim_timeout;
+    double startup_timeout;
+    double recover_timeout;
+    double model_timeout;
+    double idle_timeout;
+    int max_interruptions;
+    int64_t demo_id_base;
+    int verbose;
+} options_t;
+
+/* The one state struct of the process. */
+typedef struct executor {
+    options_t opt;
+    lcm_t *lcm;
+    int64_t start_us;
+    om_rng_t rng_target, rng_behaviour, rng_policy;
+
+    /* latest world */
+    ex_world_t world;
+    int have_world;
+    int64_t world_rx_us;
+    int64_t world_count;
+    int64_t run_id;          /* run the executor is working in */
+    int expect_reset;        /* a RESET we sent is pending: the next run_id is ours */
+    int restart_pending;     /* run_id changed without our RESET */
+    int sim_silent;          /* set while the simulator is considered down */
+
+    /* the pending command */
+    int64_t pending_id;
+    int have_result;
+    int8_t result_status;
+    int32_t result_target;
+    int64_t result_world_count;
+
+    /* model */
+    ex_model_t model;
+    int have_model;
+    int behaviour_index[EX_MAX_BEHAVIOURS]; /* index into the experts file */
+
+    /* batch accounting of the current evaluation run */
+    int collecting;
+    int64_t collect_run_id;
+    int batches_this_run;
+    ex_outcome_t outcome;
+
+    /* focus and recording */
+    int32_t focus;
+    int focus_loc, focus_pred;
+    ex_demo_t demo;
+    int demo_active;
+
+    /* status */
+    int8_t state;
+    int32_t behaviour;
+    int32_t episode;
+    int64_t status_seq, command_seq, demo_seq, label_seq, outcome_seq, control_seq;
+    int64_t last_status_us;
+    int64_t next_command_id;
+    int64_t next_demo_id;
+    int64_t steps, commands_sent, results_timed_out, results_failed, retries;
+    int64_t inadmissible_actions, onions_vanished, sim_restarts, demonstrations_published;
+    int64_t models_rejected, messages_rejected, unmodelled, resyncs, demonstrations_dropped;
+    char last_error[256];
+    int64_t last_log_us;
+    int64_t logs_suppressed;
+} executor_t;
+
+static int64_t now_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int64_t wall_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* Records an error for EXECUTOR_STATUS and prints it at most once a second,
+ * so a flood of bad input cannot flood the log. */
+static void report(executor_t *st, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(st->last_error, sizeof st->last_error, fmt, ap);
+    va_end(ap);
+    int64_t t = now_us();
+    if (t - st->last_log_us >= 1000000) {
+        if (st->logs_suppressed)
+            fprintf(stderr, "memtirl-executor: (%" PRId64 " similar messages suppressed)\n",
+                    st->logs_suppressed);
+        fprintf(stderr, "memtirl-executor: %s\n", st->last_error);
+        st->last_log_us = t;
+        st->logs_suppressed = 0;
+    } else {
+        st->logs_suppressed++;
+    }
+}
+
+static void info(executor_t *st, const char *fmt, ...)
+{
+    if (!st->opt.verbose)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "memtirl-executor: ");
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, "\n");
+    va_end(ap);
+}
+
+/* ---------------------------------------------------------------- handlers */
+
+static void on_world(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    executor_t *st = user;
+    char why[200];
+    (void)channel;
+    if (ex_world_check_encoding(rbuf->data, rbuf->data_size, why, sizeof why) != 0) {
+        st->messages_rejected++;
+        report(st, "WORLD_STATE dropped: %s", why);
+        return;
+    }
+    memtirl_world_state_t m;
+    if (memtirl_world_state_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        st->messages_rejected++;
+        report(st, "WORLD_STATE dropped: does not decode");
+        return;
+    }
+    ex_world_t w;
+    int rc = ex_world_from_msg(&m, &w, why, sizeof why);
+    memtirl_world_state_t_decode_cleanup(&m);
+    if (rc != 0) {
+        st->messages_rejected++;
+        report(st, "WORLD_STATE dropped: %s", why);
+        return;
+    }
+    if (st->have_world && w.run_id == st->world.run_id && w.seq <= st->world.seq)
+        return; /* reordered or duplicated datagram: keep the newer state */
+    if (st->have_world && w.run_id != st->run_id) {
+        if (st->expect_reset) {
+            st->expect_reset = 0;
+        } else {
+            st->restart_pending = 1;
+            st->sim_restarts++;
+            report(st, "simulator run changed from %" PRId64 " to %" PRId64 " (restart or reset)",
+                   st->run_id, w.run_id);
+        }
+    }
+    if (!st->have_world && st->expect_reset)
+        st->expect_reset = 0;
+    st->run_id = w.run_id;
+    st->world = w;
+    st->have_world = 1;
+    st->world_rx_us = now_us();
+    st->world_count++;
+    st->sim_silent = 0;
+}
+
+static void on_arm_result(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    executor_t *st = user;
+    char why[200];
+    (void)channel;
+    if (ex_arm_result_check_encoding(rbuf->data, rbuf->data_size, why, sizeof why) != 0) {
+        st->messages_rejected++;
+        report(st, "ARM_RESULT dropped: %s", why);
+        return;
+    }
+    memtirl_arm_result_t m;
+    if (memtirl_arm_result_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        st->messages_rejected++;
+        report(st, "ARM_RESULT dropped: does not decode");
+        return;
+    }
+    if (m.command_id == st->pending_id && !st->have_result) {
+        st->have_result = 1;
+        st->result_status = m.status;
+        st->result_target = m.target_onion;
+        st->result_world_count = st->world_count;
+        if (m.status != MEMTIRL_ARM_RESULT_T_STATUS_OK)
+            info(st, "command %" PRId64 " (%s) failed: status %d %s", m.command_id,
+                 om_action_name(m.action) ? om_action_name(m.action) : "?", m.status, m.detail);
+    }
+    /* results of other commands (late ones we gave up on, other senders) are ignored */
+    memtirl_arm_result_t_decode_cleanup(&m);
+}
+
+static void on_batch(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    executor_t *st = user;
+    char why[200];
+    (void)channel;
+    if (ex_batch_check_encoding(rbuf->data, rbuf->data_size, why, sizeof why) != 0) {
+        st->messages_rejected++;
+        report(st, "BATCH_RESULT dropped: %s", why);
+        return;
+    }
+    memtirl_batch_result_t m;
+    if (memtirl_batch_result_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        st->messages_rejected++;
+        report(st, "BATCH_RESULT dropped: does not decode");
+        return;
+    }
+    if (st->collecting && m.run_id == st->collect_run_id) {
+        ex_outcome_t o = st->outcome;
+        if (ex_outcome_add_batch(&o, &m) != 0) {
+            st->messages_rejected++;
+            report(st, "BATCH_RESULT %d dropped: inconsistent", m.batch_id);
+        } else {
+            st->outcome = o;
+            st->batches_this_run++;
+            info(st, "batch %d: %d onions, running TP %d FP %d FN %d TN %d", m.batch_id,
+                 m.num_onions, o.tp, o.fp, o.fn, o.tn);
+        }
+    }
+    memtirl_batch_result_t_decode_cleanup(&m);
+}
+
+static void on_model(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    executor_t *st = user;
+    char why[300];
+    (void)channel;
+    ex_model_t m;
+    if (ex_model_from_bytes(rbuf->data, rbuf->data_size, &m, why, sizeof why) != 0) {
+        st->models_rejected++;
+        report(st, "LEARNED_MODEL rejected: %s", why);
+        return;
+    }
+    if (st->have_model)
+        return; /* the run in progress keeps the model it started with */
+    st->model = m;
+    st->have_model = 1;
+    info(st, "model %" PRId64 " (%s) with %d behaviours", m.model_id, m.method, m.num_behaviours);
+}
+
+/* ------------------------------------------------------------------ status */
+
+static void publish_status(executor_t *st)
+{
+    memtirl_executor_status_t s;
+    memset(&s, 0, sizeof s);
+    s.utime = wall_us();
+    s.seq = st->status_seq++;
+    s.mode = (int8_t)st->opt.mode;
+    s.state = st->state;
+    s.uptime = (now_us() - st->start_us) / 1e6;
+    s.model_id = st->have_model ? st->model.model_id : -1;
+    s.behaviour = st->behaviour;
+    s.episode = st->episode;
+    s.episodes_total = st->opt.mode == MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT
+                           ? st->opt.episodes
+                           : (st->have_model ? st->model.num_behaviours : 0);
+    s.steps = st->steps;
+    s.commands_sent = st->commands_sent;
+    s.results_timed_out = st->results_timed_out;
+    s.results_failed = st->results_failed;
+    s.retries = st->retries;
+    s.inadmissible_actions = st->inadmissible_actions;
+    s.onions_vanished = st->onions_vanished;
+    s.sim_restarts = st->sim_restarts;
+    s.demonstrations_published = st->demonstrations_published;
+    s.models_rejected = st->models_rejected;
+    s.messages_rejected = st->messages_rejected;
+    s.unmodelled_transitions = st->unmodelled;
+    s.resyncs = st->resyncs;
+    s.demonstrations_dropped = st->demonstrations_dropped;
+    s.last_error = st->last_error;
+    memtirl_executor_status_t_publish(st->lcm, "EXECUTOR_STATUS", &s);
+    st->last_status_us = now_us();
+}
+
+/* -------------------------------------------------------------------- pump */
+
+typedef int (*cond_fn)(executor_t *st, const void *arg);
+
+/* Handles LCM traffic until cond() holds or something ends the wait. */
+static int pump_until(executor_t *st, cond_fn cond, const void *arg, double timeout_s)
+{
+    int64_t deadline = now_us() + (int64_t)(timeout_s * 1e6);
+    int fd = lcm_get_fileno(st->lcm);
+    for (;;) {
+        if (g_stop)
+            return W_STOP;
+        if (st->restart_pending)
+            return W_RESTART;
+        if (cond && cond(st, arg))
+            return W_OK;
+        int64_t t = now_us();
+        if (t - st->last_status_us >= 1000000)
+            publish_status(st);
+        if (st->have_world && !st->sim_silent &&
+            t - st->world_rx_us > (int64_t)(st->opt.sim_timeout * 1e6)) {
+            st->sim_silent = 1;
+            report(st, "no WORLD_STATE for %.1f s: simulator lost", st->opt.sim_timeout);
+            return W_SIM_LOST;
+        }
+        if (t >= deadline)
+            return W_TIMEOUT;
+        int64_t wait_ms = (deadline - t) / 1000 + 1;
+        if (wait_ms > 100)
+            wait_ms = 100;
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        int rc = poll(&p, 1, (int)wait_ms);
+        if (rc < 0 && errno != EINTR) {
+            report(st, "poll: %s", strerror(errno));
+            return W_STOP;
+        }
+        if (rc > 0 && (p.revents & POLLIN)) {
+            if (lcm_handle(st->lcm) != 0) {
+                report(st, "lcm_handle failed");
+                return W_STOP;
+            }
+        }
+    }
+}
+
+static int cond_have_world(executor_t *st, const void *arg)
+{
+    (void)arg;
+    return st->have_world && !st->sim_silent;
+}
+
+static int cond_world_after(executor_t *st, const void *arg)
+{
+    const int64_t *count = arg;
+    return st->world_count > *count && !st->world.arm_busy;
+}
+
+static int cond_result_or_idle(executor_t *st, const void *arg)
+{
+    const int64_t *sent_count = arg;
+    if (st->have_result)
+        return 1;
+    /* A lost ARM_RESULT: the world says our command finished. Two newer
+     * states are required so that one published just before the command was
+     * taken cannot be mistaken for its end. */
+    return st->world_count > *sent_count + 1 && !st->world.arm_busy &&
+           st->world.active_command_id == st->pending_id;
+}
+
+static int cond_run_changed(executor_t *st, const void *arg)
+{
+    const int64_t *old = arg;
+    return st->have_world && !st->expect_reset && st->world.run_id != *old;
+}
+
+typedef struct idle_arg {
+    int32_t batch_id;
+    int64_t run_id;
+    int target_batches;
+} idle_arg_t;
+
+static int cond_claim_possible(executor_t *st, const void *arg)
+{
+    const idle_arg_t *a = arg;
+    if (a->target_batches > 0 && st->batches_this_run >= a->target_batches)
+        return 1;
+    if (st->world.run_id != a->run_id || st->world.batch_id != a->batch_id)
+        return 1;
+    for (int i = 0; i < st->world.num_onions; ++i)
+        if (st->world.onions[i].location == OM_ONION_CONVEYOR &&
+            st->world.onions[i].prediction == OM_PRED_UNKNOWN)
+            return 1;
+    return 0;
+}
+
+/* Waits for the simulator after it went silent or restarted. */
+static int wait_for_sim(executor_t *st, double timeout_s)
+{
+    int8_t saved = st->state;
+    st->state = MEMTIRL_EXECUTOR_STATUS_T_STATE_WAITING;
+    st->restart_pending = 0;
+    int r = pump_until(st, cond_have_world, NULL, timeout_s);
+    st->restart_pending = 0;
+    st->state = saved;
+    return r;
+}
+
+/* ---------------------------------------------------------------- commands */
+
+static void send_control(executor_t *st, int8_t command, int64_t seed, double speed)
+{
+    memtirl_sim_control_t c;
+    memset(&c, 0, sizeof c);
+    c.utime = wall_us();
+    c.seq = st->control_seq++;
+    c.command = command;
+    c.seed = seed;
+    c.speed = speed;
+    memtirl_sim_control_t_publish(st->lcm, "SIM_CONTROL", &c);
+}
+
+/* Resets the simulator with @p seed and waits for the new run. */
+static int reset_sim(executor_t *st, int64_t seed)
+{
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        int64_t old = st->have_world ? st->world.run_id : INT64_MIN;
+        st->expect_reset = 1;
+        st->restart_pending = 0;
+        send_control(st, MEMTIRL_SIM_CONTROL_T_COMMAND_RESET, seed, 0.0);
+        int r = pump_until(st, cond_run_changed, &old, 10.0);
+        st->restart_pending = 0;
+        if (r == W_OK) {
+            if (st->opt.sim_speed >= 0)
+                send_control(st, MEMTIRL_SIM_CONTROL_T_COMMAND_SET_SPEED, 0, st->opt.sim_speed);
+            st->focus = -1;
+            st->demo_active = 0;
+            return W_OK;
+        }
+        if (r == W_STOP)
+            return r;
+        st->retries++;
+        report(st, "simulator did not reset (attempt %d)", attempt + 1);
+        if (r == W_SIM_LOST && wait_for_sim(st, st->opt.recover_timeout) != W_OK)
+            return W_SIM_LOST;
+    }
+    st->expect_reset = 0;
+    return W_TIMEOUT;
+}
+
+/* ------------------------------------------------------------ demonstrations */
+
+static void finish_demo(executor_t *st)
+{
+    if (!st->demo_active)
+        return;
+    st->demo_active = 0;
+    if (st->opt.mode != MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT)
+        return;
+    if (st->demo.n < st->opt.min_steps) {
+        if (st->demo.n > 0)
+            st->demonstrations_dropped++;
+        return;
+    }
+    memtirl_demonstration_t d;
+    memset(&d, 0, sizeof d);
+    d.utime = wall_us();
+    d.seq = st->demo_seq++;
+    d.demo_id = st->next_demo_id++;
+    d.mdp_num_states = OM_NUM_STATES;
+    d.num_actions = st->demo.n;
+    d.actions = st->demo.actions;
+    d.num_states = st->demo.n + 1;
+    d.states = st->demo.states;
+    memtirl_demonstration_t_publish(st->lcm, "DEMONSTRATION", &d);
+
+    const ex_behaviour_t *b = &st->model.behaviours[st->behaviour];
+    memtirl_demonstration_label_t l;
+    memset(&l, 0, sizeof l);
+    l.utime = d.utime;
+    l.seq = st->label_seq++;
+    l.demo_id = d.demo_id;
+    l.behaviour = st->behaviour_index[st->behaviour];
+    l.behaviour_name = (char *)b->name;
+    memtirl_demonstration_label_t_publish(st->lcm, "DEMONSTRATION_LABEL", &l);
+    st->demonstrations_published++;
+    info(st, "demonstration %" PRId64 ": %d steps of %s", d.demo_id, d.num_actions, b->name);
+}
+
+/* Ends the current segment because the world left the MDP's story. */
+static void resync(executor_t *st)
+{
+    st->resyncs++;
+    finish_demo(st);
+}
+
+/* -------------------------------------------------------------------- step */
+
+static int step_from_wait(int w)
+{
+    switch (w) {
+    case W_STOP: return STEP_STOP;
+    case W_SIM_LOST: return STEP_SIM_LOST;
+    case W_RESTART: return STEP_RESTART;
+    default: return STEP_OK;
+    }
+}
+
+static void remember_focus(executor_t *st)
+{
+    int k = ex_world_find(&st->world, st->focus);
+    if (k >= 0 && st->world.onions[k].location != EX_LOCATION_GONE) {
+        st->focus_loc = st->world.onions[k].location;
+        st->focus_pred = st->world.onions[k].prediction;
+    }
+}
+
+/* Chooses a new onion in focus without acting (episode start, lost focus). */
+static int refocus(executor_t *st)
+{
+    st->focus = ex_pick_new_onion(&st->world, &st->rng_target);
+    if (st->focus < 0)
+        st->focus = ex_next_in_list(&st->world);
+    st->focus_loc = st->focus_pred = -1;
+    remember_focus(st);
+    return st->focus >= 0 ? 0 : -1;
+}
+
+/* Waits until a claim can find an onion: the batch changes or an unknown
+ * onion appears. Never records a step. */
+static int idle_for_onions(executor_t *st, int target_batches)
+{
+    idle_arg_t a = {st->world.batch_id, st->world.run_id, target_batches};
+    int w = pump_until(st, cond_claim_possible, &a, st->opt.idle_timeout);
+    if (w == W_TIMEOUT) {
+        report(st, "no onion to claim for %.0f s", st->opt.idle_timeout);
+        return STEP_IDLE;
+    }
+    return w == W_OK ? STEP_IDLE : step_from_wait(w);
+}
+
+/*
+ * One step of behaviour @p b: map, act, wait, map again, record.
+ * Returns STEP_OK when a step was recorded, STEP_BREAK when the segment
+ * ended (it has been finished), STEP_IDLE when nothing was done but waiting,
+ * or why the wait was interrupted.
+ */
+static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
+{
+    if (st->world.arm_busy) {
+        int64_t c = st->world_count;
+        int w = pump_until(st, cond_world_after, &c, st->opt.world_timeout);
+        if (w != W_OK && w != W_TIMEOUT)
+            return step_from_wait(w);
+        if (w == W_TIMEOUT)
+            return STEP_IDLE;
+    }
+    int s;
+    int m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &s);
+    if (m != EX_MAP_OK) {
+        if (m == EX_MAP_FOCUS_GONE)
+            st->onions_vanished++;
+        if (m == EX_MAP_INCONSISTENT)
+            report(st, "world state is no MDP state (focus %d)", st->focus);
+        if (st->demo_active)
+            resync(st);
+        if (refocus(st) != 0)
+            return idle_for_onions(st, target_batches);
+        m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &s);
+        if (m != EX_MAP_OK) {
+            /* wait for a newer world rather than spin on an inconsistent one */
+            int64_t c = st->world_count;
+            int w = pump_until(st, cond_world_after, &c, st->opt.world_timeout);
+            return w == W_OK || w == W_TIMEOUT ? STEP_IDLE : step_from_wait(w);
+        }
+    }
+    if (st->demo_active && s != st->demo.states[st->demo.n]) {
+        info(st, "world moved outside an action (state %d, expected %d)", s,
+             st->demo.states[st->demo.n]);
+        resync(st);
+    }
+    if (!st->demo_active) {
+        ex_demo_start(&st->demo, s);
+        st->demo_active = 1;
+    }
+
+    int replaced = 0;
+    int a = ex_policy_action(b, s, &st->rng_policy, &replaced);
+    if (replaced) {
+        st->inadmissible_actions++;
+        char name[96];
+        report(st, "policy action %d not admissible in %s; took %s", b->policy[s],
+               om_state_name(s, name, sizeof name) ? name : "?", om_action_name(a));
+    }
+    int32_t claimed = -1;
+    if (a == OM_ACT_CLAIM_NEW_ONION ||
+        (a == OM_ACT_CLAIM_NEXT_IN_LIST && st->world.list_status != OM_LIST_NOT_EMPTY)) {
+        claimed = ex_pick_new_onion(&st->world, &st->rng_target);
+    } else if (a == OM_ACT_CLAIM_NEXT_IN_LIST) {
+        claimed = ex_next_in_list(&st->world);
+    }
+    if ((a == OM_ACT_CLAIM_NEW_ONION || a == OM_ACT_CLAIM_NEXT_IN_LIST) && claimed < 0)
+        return idle_for_onions(st, target_batches);
+
+    int result_ok = 0;
+    for (int attempt = 0;; ++attempt) {
+        memtirl_arm_command_t c;
+        memset(&c, 0, sizeof c);
+        c.utime = wall_us();
+        c.seq = st->command_seq++;
+        c.command_id = st->next_command_id++;
+        c.action = (int8_t)a;
+        c.target_onion = ex_command_target(a, st->focus, claimed);
+        st->pending_id = c.command_id;
+        st->have_result = 0;
+        int64_t sent_count = st->world_count;
+        memtirl_arm_command_t_publish(st->lcm, "ARM_COMMAND", &c);
+        st->commands_sent++;
+        int w = pump_until(st, cond_result_or_idle, &sent_count, st->opt.result_timeout);
+        if (w != W_OK && w != W_TIMEOUT) {
+            st->pending_id = -1;
+            return step_from_wait(w);
+        }
+        if (w == W_TIMEOUT || !st->have_result) {
+            st->results_timed_out++;
+            report(st, "no ARM_RESULT for command %" PRId64 " (%s)%s", c.command_id,
+                   om_action_name(a), w == W_TIMEOUT ? " within the timeout" : "; world shows it done");
+            if (w == W_TIMEOUT) {
+                /* The outcome is unknown: a segment cannot vouch for it. */
+                st->pending_id = -1;
+                if (st->demo_active)
+                    resync(st);
+                return STEP_BREAK;
+            }
+            result_ok = 1; /* judged from the world below */
+            st->result_world_count = st->world_count;
+            break;
+        }
+        if (st->result_status == MEMTIRL_ARM_RESULT_T_STATUS_BUSY && attempt < 3) {
+            st->retries++;
+            int64_t cnt = st->world_count;
+            int w2 = pump_until(st, cond_world_after, &cnt, st->opt.world_timeout);
+            if (w2 != W_OK && w2 != W_TIMEOUT)
+                return step_from_wait(w2);
+            continue;
+        }
+        result_ok = st->result_status == MEMTIRL_ARM_RESULT_T_STATUS_OK;
+        if (!result_ok) {
+            st->results_failed++;
+            st->outcome.failed_actions++;
+            if (st->result_status == MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE)
+                st->onions_vanished++;
+        }
+        break;
+    }
+    st->pending_id = -1;
+
+    int64_t after = st->result_world_count;
+    int w = pump_until(st, cond_world_after, &after, st->opt.world_timeout);
+    if (w != W_OK) {
+        if (w == W_TIMEOUT) {
+            st->results_timed_out++;
+            report(st, "no WORLD_STATE after command result");
+            if (st->demo_active)
+                resync(st);
+            return STEP_BREAK;
+        }
+        return step_from_wait(w);
+    }
+
+    if (result_ok && (a == OM_ACT_CLAIM_NEW_ONION || a == OM_ACT_CLAIM_NEXT_IN_LIST)) {
+        st->focus = claimed;
+        st->focus_loc = st->focus_pred = -1;
+    } else if (result_ok && a == OM_ACT_INSPECT_WITHOUT_PICKING) {
+        /* The MDP's roll moves the focus to the first onion it lists, or to
+         * an onion it left unknown when it found no blemish. */
+        int32_t next = ex_next_in_list(&st->world);
+        if (next < 0)
+            next = ex_pick_new_onion(&st->world, &st->rng_target);
+        if (next >= 0) {
+            st->focus = next;
+            st->focus_loc = st->focus_pred = -1;
+        }
+    }
+    int s2;
+    m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &s2);
+    if (m != EX_MAP_OK) {
+        if (m == EX_MAP_FOCUS_GONE)
+            st->onions_vanished++;
+        resync(st);
+        return STEP_BREAK;
+    }
+    om_state_t f;
+    om_state_decode(s, &f);
+    if (a == OM_ACT_PICK && f.onion == OM_ONION_PLACED && result_ok)
+        st->outcome.pick_place_cycles++;
+    remember_focus(st);
+    if (ex_demo_append(&st->demo, a, s2) != 0) {
+        char n1[96], n2[96];
+        st->unmodelled++;
+        report(st, "unmodelled transition %s -%s-> %s", om_state_name(s, n1, sizeof n1),
+               om_action_name(a), om_state_name(s2, n2, sizeof n2));
+        resync(st);
+        return STEP_BREAK;
+    }
+    st->steps++;
+    return STEP_OK;
+}
+
+/* ------------------------------------------------------------------- modes */
+
+/* Recovers from a lost or restarted simulator. Returns 0 or an exit code. */
+static int recover(executor_t *st, int why)
+{
+    if (st->demo_active)
+        resync(st);
+    st->focus = -1;
+    if (why == STEP_SIM_LOST) {
+        if (wait_for_sim(st, st->opt.recover_timeout) != W_OK)
+            return g_stop ? EXIT_DONE : EXIT_SIM;
+    }
+    st->restart_pending = 0;
+    return 0;
+}
+
+static int run_expert(executor_t *st)
+{
+    if (st->opt.reset_expert && reset_sim(st, (int64_t)st->opt.seed) != W_OK)
+        return g_stop ? EXIT_DONE : EXIT_SIM;
+    int interruptions = 0;
+    st->state = MEMTIRL_EXECUTOR_STATUS_T_STATE_RUNNING;
+    while (!g_stop && (st->opt.episodes == 0 || st->demonstrations_published < st->opt.episodes)) {
+        st->behaviour = (int32_t)om_rng_below(&st->rng_behaviour, (uint32_t)st->model.num_behaviours);
+        st->episode = (int32_t)st->demonstrations_published;
+        const ex_behaviour_t *b = &st->model.behaviours[st->behaviour];
+        int64_t published = st->demonstrations_published;
+        int idle = 0;
+        /* An episode lasts until one demonstration of it is published. */
+        while (!g_stop && st->demonstrations_published == published) {
+            int r = run_step(st, b, 0);
+            if (r == STEP_STOP)
+                break;
+            if (r == STEP_SIM_LOST || r == STEP_RESTART) {
+                if (++interruptions > st->opt.max_interruptions) {
+                    report(st, "simulator interrupted %d times: giving up", interruptions);
+                    return EXIT_SIM;
+                }
+                int rc = recover(st, r);
+                if (rc != 0)
+                    return rc;
+                continue;
+            }
+            if (r == STEP_IDLE) {
+                if (++idle > 3 && st->demo_active && st->demo.n >= st->opt.min_steps)
+                    finish_demo(st); /* the world has nothing more to show this episode */
+                continue;
+            }
+            idle = 0;
+            if (st->demo_active && st->demo.n >= st->opt.steps)
+                finish_demo(st);
+        }
+    }
+    finish_demo(st);
+    st->state = MEMTIRL_EXECUTOR_STATUS_T_STATE_DONE;
+    publish_status(st);
+    return EXIT_DONE;
+}
+
+static void print_double(double v)
+{
+    if (isnan(v))
+        printf(" %7s", "-");
+    else
+        printf(" %7.1f", v);
+}
+
+static int run_evaluate(executor_t *st)
+{
+    int interruptions = 0;
+    printf("# model %" PRId64 " (%s), %d batches per behaviour, simulator seed %" PRIu64 "\n",
+           st->model.model_id, st->model.method, st->opt.batches, st->opt.seed);
+    printf("%-24s %3s %3s %3s %3s %7s %7s %6s %6s %6s %6s\n", "behaviour", "TP", "FP", "FN", "TN",
+           "P%", "R%", "onions", "failed", "cycles", "steps");
+    fflush(stdout);
+    for (int bi = 0; bi < st->model.num_behaviours && !g_stop; ++bi) {
+        const ex_behaviour_t *b = &st->model.behaviours[bi];
+        st->behaviour = bi;
+        st->episode = bi;
+    again:
+        if (g_stop)
+            break;
+        int r = reset_sim(st, (int64_t)st->opt.seed);
+        if (r != W_OK)
+            return g_stop ? EXIT_DONE : EXIT_SIM;
+        memset(&st->outcome, 0, sizeof st->outcome);
+        st->batches_this_run = 0;
+        st->collect_run_id = st->world.run_id;
+        st->collecting = 1;
+        st->state = MEMTIRL_EXECUTOR_STATUS_T_STATE_RUNNING;
+        int64_t steps0 = st->steps;
+        while (!g_stop && st->batches_this_run < st->opt.batches) {
+            int s = run_step(st, b, st->opt.batches);
+            if (s == STEP_STOP)
+                break;
+            if (s == STEP_SIM_LOST || s == STEP_RESTART) {
+                st->collecting = 0;
+                if (++interruptions > st->opt.max_interruptions) {
+                    report(st, "simulator interrupted %d times: giving up", interruptions);
+                    return EXIT_SIM;
+                }
+                printf("# %s: simulator %s during the run; restarting this behaviour\n", b->name,
+                       s == STEP_SIM_LOST ? "lost" : "restarted");
+                fflush(stdout);
+                int rc = recover(st, s);
+                if (rc != 0)
+                    return rc;
+                goto again;
+            }
+        }
+        st->collecting = 0;
+        if (g_stop)
+            break;
+        finish_demo(st);
+        const ex_outcome_t *o = &st->outcome;
+        memtirl_sort_outcome_t so;
+        memset(&so, 0, sizeof so);
+        so.utime = wall_us();
+        so.seq = st->outcome_seq++;
+        so.model_id = st->model.model_id;
+        so.behaviour = bi;
+        so.behaviour_name = (char *)b->name;
+        so.batches = o->batches;
+        so.tp = o->tp;
+        so.fp = o->fp;
+        so.fn = o->fn;
+        so.tn = o->tn;
+        so.precision = ex_outcome_precision(o);
+        so.recall = ex_outcome_recall(o);
+        so.onions_seen = o->onions_seen;
+        so.failed_actions = o->failed_actions;
+        so.pick_place_cycles = o->pick_place_cycles;
+        memtirl_sort_outcome_t_publish(st->lcm, "SORT_OUTCOME", &so);
+        printf("%-24s %3d %3d %3d %3d", b->name, o->tp, o->fp, o->fn, o->tn);
+        print_double(so.precision);
+        print_double(so.recall);
+        printf(" %6d %6d %6d %6" PRId64 "\n", o->onions_seen, o->failed_actions,
+               o->pick_place_cycles, st->steps - steps0);
+        fflush(stdout);
+    }
+    if (interruptions)
+        printf("# simulator interruptions: %d\n", interruptions);
+    st->state = MEMTIRL_EXECUTOR_STATUS_T_STATE_DONE;
+    publish_status(st);
+    return EXIT_DONE;
+}
+
+/* ----------------------------------------------------------------- options */
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+"Usage: memtirl-executor [options]\n"
+"Runs policy tables of the onion-sorting MDP on memtirl-sim's arm.\n"
+"\n"
+"Modes:\n"
+"  expert    run the behaviours of the model (the experts' optimal policies from\n"
+"            memtirl-solve --model-out), switching behaviour at random per episode;\n"
+"            publish each episode on DEMONSTRATION and its behaviour on\n"
+"            DEMONSTRATION_LABEL\n"
+"  evaluate  run each behaviour of the model on freshly reset, seeded simulator\n"
+"            batches and publish SORT_OUTCOME per behaviour; print the table\n"
+"\n"
+"Options:\n"
+"  --lcm-url URL          LCM provider (default: $LCM_DEFAULT_URL or LCM's default);\n"
+"                         keep ttl=0\n"
+"  --mode expert|evaluate default expert\n"
+"  --model FILE           policy tables: LCM-encoded learned_model_t bytes (as written\n"
+"                         by memtirl-solve --model-out). Without it the first valid\n"
+"                         LEARNED_MODEL message is used\n"
+"  --experts FILE         expert behaviours file (config/experts.ini format); labels\n"
+"                         then carry each behaviour's index in this file, matched by\n"
+"                         name. Default: the model's own behaviour order\n"
+"  --episodes N           expert: demonstrations to publish (default 10; 0 = until\n"
+"                         SIGINT/SIGTERM)\n"
+"  --steps N              expert: steps per demonstration (default 50, at most 1000)\n"
+"  --min-steps N          expert: shortest segment published when the world breaks an\n"
+"                         episode early (default 10); shorter ones are dropped\n"
+"  --batches N            evaluate: simulator batches per behaviour (default 3)\n"
+"  --seed N               seed of targets, behaviour switching and the simulator reset\n"
+"                         (default 1)\n"
+"  --no-reset             expert: run in the simulator's current run instead of\n"
+"                         resetting it with --seed first\n"
+"  --sim-speed X          send SET_SPEED X after each reset (default: leave it)\n"
+"  --result-timeout S     wall seconds to wait for an ARM_RESULT (default 60)\n"
+"  --world-timeout S      wall seconds to wait for a WORLD_STATE after a result or\n"
+"                         for the arm to become idle (default 10)\n"
+"  --sim-timeout S        wall seconds without WORLD_STATE before the simulator is\n"
+"                         considered lost (default 3)\n"
+"  --startup-timeout S    wall seconds to wait for the simulator at start (default 30)\n"
+"  --recover-timeout S    wall seconds to wait for a lost simulator (default 60)\n"
+"  --model-timeout S      wall seconds to wait for a LEARNED_MODEL (default 60)\n"
+"  --idle-timeout S       wall seconds to wait for an onion to claim (default 120)\n"
+"  --max-interruptions N  simulator losses or restarts tolerated (default 5)\n"
+"  --demo-id-base N       first demo_id (default: wall-clock microseconds at start)\n"
+"  --verbose              log every demonstration, batch and failed command\n"
+"  --help                 this text\n"
+"\n"
+"Channels:\n"
+"  subscribes WORLD_STATE, ARM_RESULT, BATCH_RESULT, LEARNED_MODEL (without --model)\n"
+"  publishes  ARM_COMMAND, SIM_CONTROL (reset, speed), DEMONSTRATION,\n"
+"             DEMONSTRATION_LABEL, SORT_OUTCOME, EXECUTOR_STATUS (1 Hz)\n"
+"\n"
+"Exit codes:\n"
+"  0  finished, or stopped by SIGINT/SIGTERM\n"
+"  1  bad command line\n"
+"  2  no valid model (file unreadable or malformed, or none received in time)\n"
+"  3  simulator not seen, lost beyond --recover-timeout, or interrupted more than\n"
+"     --max-interruptions times\n"
+"  4  LCM or system error\n");
+}
+
+static int parse_double(const char *s, double lo, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !isfinite(v) || v < lo)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_int(const char *s, long lo, long hi, int *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi)
+        return -1;
+    *out = (int)v;
+    return 0;
+}
+
+static int parse_options(int argc, char **argv, options_t *o)
+{
+    enum { O_MODEL = 256, O_EXPERTS, O_EPISODES, O_STEPS, O_MIN_STEPS, O_BATCHES, O_SEED,
+           O_NO_RESET, O_SIM_SPEED, O_RESULT_TO, O_WORLD_TO, O_SIM_TO, O_STARTUP_TO,
+           O_RECOVER_TO, O_MODEL_TO, O_IDLE_TO, O_MAX_INT, O_DEMO_BASE, O_LCM, O_MODE };
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"verbose", no_argument, NULL, 'v'},
+        {"lcm-url", required_argument, NULL, O_LCM},
+        {"mode", required_argument, NULL, O_MODE},
+        {"model", required_argument, NULL, O_MODEL},
+        {"experts", required_argument, NULL, O_EXPERTS},
+        {"episodes", required_argument, NULL, O_EPISODES},
+        {"steps", required_argument, NULL, O_STEPS},
+        {"min-steps", required_argument, NULL, O_MIN_STEPS},
+        {"batches", required_argument, NULL, O_BATCHES},
+        {"seed", required_argument, NULL, O_SEED},
+        {"no-reset", no_argument, NULL, O_NO_RESET},
+        {"sim-speed", required_argument, NULL, O_SIM_SPEED},
+        {"result-timeout", required_argument, NULL, O_RESULT_TO},
+        {"world-timeout", required_argument, NULL, O_WORLD_TO},
+        {"sim-timeout", required_argument, NULL, O_SIM_TO},
+        {"startup-timeout", required_argument, NULL, O_STARTUP_TO},
+        {"recover-timeout", required_argument, NULL, O_RECOVER_TO},
+        {"model-timeout", required_argument, NULL, O_MODEL_TO},
+        {"idle-timeout", required_argument, NULL, O_IDLE_TO},
+        {"max-interruptions", required_argument, NULL, O_MAX_INT},
+        {"demo-id-base", required_argument, NULL, O_DEMO_BASE},
+        {NULL, 0, NULL, 0}};
+    int c, bad = 0;
+    while ((c = getopt_long(argc, argv, "hv", longopts, NULL)) != -1) {
+        const char *a = optarg;
+        switch (c) {
+        case 'h': usage(stdout); exit(EXIT_DONE);
+        case 'v': o->verbose = 1; break;
+        case O_LCM: o->lcm_url = a; break;
+        case O_MODE:
+            if (!strcmp(a, "expert"))
+                o->mode = MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT;
+            else if (!strcmp(a, "evaluate"))
+                o->mode = MEMTIRL_EXECUTOR_STATUS_T_MODE_EVALUATE;
+            else
+                bad = fprintf(stderr, "memtirl-executor: --mode is expert or evaluate\n");
+            break;
+        case O_MODEL: o->model_file = a; break;
+        case O_EXPERTS: o->experts_file = a; break;
+        case O_EPISODES: bad |= parse_int(a, 0, 100000000, &o->episodes); break;
+        case O_STEPS: bad |= parse_int(a, 1, EX_MAX_STEPS, &o->steps); break;
+        case O_MIN_STEPS: bad |= parse_int(a, 1, EX_MAX_STEPS, &o->min_steps); break;
+        case O_BATCHES: bad |= parse_int(a, 1, 100000, &o->batches); break;
+        case O_SEED: {
+            char *end;
+            errno = 0;
+            o->seed = strtoull(a, &end, 10);
+            if (errno || end == a || *end)
+                bad = 1;
+            break;
+        }
+        case O_NO_RESET: o->reset_expert = 0; break;
+        case O_SIM_SPEED: bad |= parse_double(a, 0.0, &o->sim_speed); break;
+        case O_RESULT_TO: bad |= parse_double(a, 0.01, &o->result_timeout); break;
+        case O_WORLD_TO: bad |= parse_double(a, 0.01, &o->world_timeout); break;
+        case O_SIM_TO: bad |= parse_double(a, 0.01, &o->sim_timeout); break;
+        case O_STARTUP_TO: bad |= parse_double(a, 0.01, &o->startup_timeout); break;
+        case O_RECOVER_TO: bad |= parse_double(a, 0.01, &o->recover_timeout); break;
+        case O_MODEL_TO: bad |= parse_double(a, 0.01, &o->model_timeout); break;
+        case O_IDLE_TO: bad |= parse_double(a, 0.01, &o->idle_timeout); break;
+        case O_MAX_INT: bad |= parse_int(a, 0, 1000000, &o->max_interruptions); break;
+        case O_DEMO_BASE: {
+            char *end;
+            errno = 0;
+            o->demo_id_base = strtoll(a, &end, 10);
+            if (errno || end == a || *end)
+                bad = 1;
+            break;
+        }
+        default: bad = 1;
+        }
+        if (bad) {
+            fprintf(stderr, "memtirl-executor: bad option or value (see --help)\n");
+            return -1;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "memtirl-executor: unexpected argument '%s'\n", argv[optind]);
+        return -1;
+    }
+    if (o->min_steps > o->steps)
+        o->min_steps = o->steps;
+    return 0;
+}
+
+/* Labels carry the index of each behaviour in the experts file. */
+static int match_experts(executor_t *st)
+{
+    for (int b = 0; b < st->model.num_behaviours; ++b)
+        st->behaviour_index[b] = b;
+    if (!st->opt.experts_file)
+        return 0;
+    om_behaviour_set_t set;
+    char err[256];
+    if (om_behaviours_load(st->opt.experts_file, &set, err, sizeof err) != 0) {
+        fprintf(stderr, "memtirl-executor: %s\n", err);
+        return -1;
+    }
+    for (int b = 0; b < st->model.num_behaviours; ++b) {
+        int found = -1;
+        for (int k = 0; k < set.count; ++k)
+            if (!strcmp(set.items[k].name, st->model.behaviours[b].name))
+                found = k;
+        if (found < 0) {
+            fprintf(stderr, "memtirl-executor: model behaviour '%s' is not in %s\n",
+                    st->model.behaviours[b].name, st->opt.experts_file);
+            return -1;
+        }
+        st->behaviour_index[b] = found;
+    }
+    return 0;
+}
+
+static int cond_have_model(executor_t *st, const void *arg)
+{
+    (void)arg;
+    return st->have_model;
+}
+
+int main(int argc, char **argv)
+{
+    static executor_t st; /* the one state struct; static for its size */
+    memset(&st, 0, sizeof st);
+    options_t *o = &st.opt;
+    o->mode = MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT;
+    o->episodes = 10;
+    o->steps = 50;
+    o->min_steps = 10;
+    o->batches = 3;
+    o->seed = 1;
+    o->reset_expert = 1;
+    o->sim_speed = -1;
+    o->result_timeout = 60;
+    o->world_timeout = 10;
+    o->sim_timeout = 3;
+    o->startup_timeout = 30;
+    o->recover_timeout = 60;
+    o->model_timeout = 60;
+    o->idle_timeout = 120;
+    o->max_interruptions = 5;
+    o->demo_id_base = -1;
+    if (parse_options(argc, argv, o) != 0)
+        return EXIT_USAGE;
+
+    st.start_us = now_us();
+    st.behaviour = -1;
+    st.focus = -1;
+    st.pending_id = -1;
+    st.next_command_id = wall_us(); /* distinct from any earlier executor's ids */
+    st.next_demo_id = o->demo_id_base >= 0 ? o->demo_id_base : wall_us();
+    om_rng_seed(&st.rng_target, o->seed);
+    om_rng_seed(&st.rng_behaviour, o->seed ^ 0x9e3779b97f4a7c15ULL);
+    om_rng_seed(&st.rng_policy, o->seed ^ 0xd1b54a32d192ed03ULL);
+
+    if (o->model_file) {
+        char err[400];
+        if (ex_model_load_file(o->model_file, &st.model, err, sizeof err) != 0) {
+            fprintf(stderr, "memtirl-executor: invalid model: %s\n", err);
+            return EXIT_MODEL;
+        }
+        st.have_model = 1;
+    }
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    st.lcm = lcm_create(o->lcm_url);
+    if (!st.lcm) {
+        fprintf(stderr, "memtirl-executor: cannot create LCM (%s)\n",
+                o->lcm_url ? o->lcm_url : "default URL");
+        return EXIT_SYSTEM;
+    }
+    lcm_subscription_t *subs[4];
+    int nsubs = 0;
+    subs[nsubs++] = lcm_subscribe(st.lcm, "WORLD_STATE", on_world, &st);
+    subs[nsubs++] = lcm_subscribe(st.lcm, "ARM_RESULT", on_arm_result, &st);
+    subs[nsubs++] = lcm_subscribe(st.lcm, "BATCH_RESULT", on_batch, &st);
+    if (!o->model_file)
+        subs[nsubs++] = lcm_subscribe(st.lcm, "LEARNED_MODEL", on_model, &st);
+    for (int i = 0; i < nsubs; ++i) {
+        if (!subs[i]) {
+            fprintf(stderr, "memtirl-executor: LCM subscription failed\n");
+            lcm_destroy(st.lcm);
+            return EXIT_SYSTEM;
+        }
+        /* Only the newest world matters; bursts of older ones are dropped. */
+        lcm_subscription_set_queue_capacity(subs[i], 64);
+    }
+
+    int rc = EXIT_DONE;
+    st.state = MEMTIRL_EXECUTOR_STATUS_T_STATE_WAITING;
+    publish_status(&st);
+    if (!st.have_model) {
+        int w = pump_until(&st, cond_have_model, NULL, o->model_timeout);
+        if (w != W_OK) {
+            if (!g_stop) {
+                fprintf(stderr, "memtirl-executor: no valid LEARNED_MODEL within %.0f s\n",
+                        o->model_timeout);
+                rc = EXIT_MODEL;
+            }
+            goto out;
+        }
+    }
+    if (match_experts(&st) != 0) {
+        rc = EXIT_MODEL;
+        goto out;
+    }
+    int w = pump_until(&st, cond_have_world, NULL, o->startup_timeout);
+    st.restart_pending = 0;
+    if (w != W_OK) {
+        if (!g_stop) {
+            fprintf(stderr, "memtirl-executor: no WORLD_STATE within %.0f s\n", o->startup_timeout);
+            rc = EXIT_SIM;
+        }
+        goto out;
+    }
+    rc = o->mode == MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT ? run_expert(&st) : run_evaluate(&st);
+
+out:
+    if (rc != EXIT_DONE)
+        st.state = MEMTIRL_EXECUTOR_STATUS_T_STATE_ERROR;
+    publish_status(&st);
+    for (int i = 0; i < nsubs; ++i)
+        lcm_unsubscribe(st.lcm, subs[i]);
+    lcm_destroy(st.lcm);
+    fprintf(stderr,
+            "memtirl-executor: steps %" PRId64 ", commands %" PRId64 ", demonstrations %" PRId64
+            ", result timeouts %" PRId64 ", failed %" PRId64 ", unmodelled %" PRId64
+            ", resyncs %" PRId64 ", simulator restarts %" PRId64 ", rejected %" PRId64 "\n",
+            st.steps, st.commands_sent, st.demonstrations_published, st.results_timed_out,
+            st.results_failed, st.unmodelled, st.resyncs, st.sim_restarts, st.messages_rejected);
+    return rc;
+}
