@@ -216,15 +216,22 @@ static void on_world(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     }
     if (st->have_world && w.run_id == st->world.run_id && w.seq <= st->world.seq)
         return; /* reordered or duplicated datagram: keep the newer state */
+    /* An interruption is counted once whether it shows as silence, as a new
+     * run_id, or both. */
     if (st->have_world && w.run_id != st->run_id) {
         if (st->expect_reset) {
             st->expect_reset = 0;
         } else {
             st->restart_pending = 1;
-            st->sim_restarts++;
+            if (!st->sim_silent)
+                st->sim_restarts++;
             report(st, "simulator run changed from %" PRId64 " to %" PRId64 " (restart or reset)",
                    st->run_id, w.run_id);
         }
+    }
+    if (st->sim_silent) {
+        st->sim_restarts++;
+        report(st, "simulator is back (run %" PRId64 ")", w.run_id);
     }
     if (!st->have_world && st->expect_reset)
         st->expect_reset = 0;
