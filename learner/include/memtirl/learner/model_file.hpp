@@ -1,0 +1,54 @@
+/**
+ * @file model_file.hpp
+ * @brief Learned models and expert models as memtirl::learned_model_t, on the
+ *        LEARNED_MODEL channel and on disk (a model file is exactly the LCM
+ *        encoding of one learned_model_t; C code reads it with
+ *        memtirl_learned_model_t_decode).
+ */
+#ifndef MEMTIRL_LEARNER_MODEL_FILE_HPP
+#define MEMTIRL_LEARNER_MODEL_FILE_HPP
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "memtirl/learned_model_t.hpp"
+#include "memtirl/learner/method.hpp"
+#include "memtirl/learner/status.hpp"
+#include "memtirl/learner/tabular_mdp.hpp"
+
+namespace memtirl::learner {
+
+/** A named reward (an expert behaviour). */
+struct Behaviour {
+    std::string name;
+    std::string description;
+    Eigen::VectorXd theta;
+};
+
+/** The behaviours of a config file (domain/behaviours.h format); an empty
+ *  path gives the embedded defaults (om_behaviours_default). */
+Expected<std::vector<Behaviour>> load_behaviours(const std::string &path);
+
+/** A model whose behaviours are the given experts with their optimal policies
+ *  (equal mixture weights, no demonstrations, method "experts"). */
+Expected<memtirl::learned_model_t> expert_model(const TabularMdp &mdp,
+                                                const std::vector<Behaviour> &experts);
+
+/** Converts a learning result; behaviour d is named "behaviour-<d>". */
+Expected<memtirl::learned_model_t> model_from_result(const TabularMdp &mdp,
+                                                     const MultiTaskResult &result,
+                                                     const std::vector<int64_t> &demo_ids);
+
+/** Checks sizes against the message's documented maxima and internal consistency. */
+Status validate_model(const memtirl::learned_model_t &model);
+
+/** Writes the LCM encoding of @p model to @p path (atomically: temp file + rename). */
+Status write_model_file(const std::string &path, const memtirl::learned_model_t &model);
+
+/** Reads, decodes and validates a model file. */
+Expected<memtirl::learned_model_t> read_model_file(const std::string &path);
+
+} // namespace memtirl::learner
+#endif
