@@ -1,0 +1,244 @@
+// memtirl-solve: solve one MDP for one reward and print the numbers as JSON
+// (so they can be checked against another IRL library), or write the expert
+// behaviours' model file for the executor. Single-threaded, no LCM.
+#include <getopt.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "memtirl/learner/model_file.hpp"
+#include "memtirl/learner/solvers.hpp"
+#include "memtirl/learner/tabular_mdp.hpp"
+
+extern "C" {
+#include "memtirl/onion_mdp.h"
+}
+
+using namespace memtirl::learner;
+
+namespace {
+
+void usage(FILE *out)
+{
+    std::fprintf(out,
+        "usage: memtirl-solve (--mdp FILE | --onion) --theta w1,...,wK [--steps T] [--discount G]\n"
+        "       memtirl-solve [--mdp FILE | --onion] --experts FILE --model-out PATH\n"
+        "\n"
+        "Solves a tabular MDP for the linear reward theta . phi(s,a,s') and prints JSON:\n"
+        "  soft_policy              pi_0(a|s) of finite-horizon soft (maximum causal entropy)\n"
+        "                           value iteration over T steps, S rows x A columns (0 where\n"
+        "                           an action is inadmissible)\n"
+        "  expected_feature_counts  sum over t < T of E[phi(s_t,a_t,s_t+1)] under that policy\n"
+        "                           from the MDP's start distribution\n"
+        "  soft_value_start         sum_s start(s) V_0(s) of the soft value iteration\n"
+        "  trajectory_maxent        the same two quantities for the trajectory-level MaxEnt\n"
+        "                           distribution (Ziebart 2008) that MaxEnt IRL and ME-MTIRL use:\n"
+        "                           expected_feature_counts and log_partition_start\n"
+        "  optimal_policy           hard optimal action per state (discount of the MDP), -1 none\n"
+        "  optimal_value_start      sum_s start(s) V*(s) under that policy (exact, UMFPACK)\n"
+        "\n"
+        "options:\n"
+        "  --mdp FILE        exported MDP (JSON, docs/mdp.md)\n"
+        "  --onion           the built-in onion-sorting MDP instead (default when --mdp is absent)\n"
+        "  --start MODE      onion start distribution: single, conveyor-empty-list (default),\n"
+        "                    conveyor, uniform\n"
+        "  --theta LIST      K comma-separated finite reward weights\n"
+        "  --steps T         horizon of the soft solvers (default: the MDP's horizon)\n"
+        "  --discount G      discount of the finite-horizon soft value iteration, (0,1] (default 1)\n"
+        "  --experts FILE    behaviours file (config/experts.ini format); 'default' = the embedded\n"
+        "                    published pair; with --model-out writes their model file\n"
+        "  --model-out PATH  where to write the LCM-encoded memtirl.learned_model_t of the experts\n"
+        "                    (one behaviour per expert, its optimal policy table, equal mixture)\n"
+        "  -h, --help        this text\n"
+        "\n"
+        "exit codes: 0 success, 1 solver or I/O failure, 2 bad usage or input\n");
+}
+
+bool parse_list(const char *text, std::vector<double> &out)
+{
+    out.clear();
+    std::string s(text);
+    std::stringstream ss(s);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        char *end = nullptr;
+        double v = std::strtod(item.c_str(), &end);
+        if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(v))
+            return false;
+        out.push_back(v);
+    }
+    return !out.empty();
+}
+
+void print_vector(const Eigen::VectorXd &v)
+{
+    std::printf("[");
+    for (int i = 0; i < v.size(); ++i)
+        std::printf("%s%.17g", i ? ", " : "", v(i));
+    std::printf("]");
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    std::string mdp_path, experts, model_out, start_name = "conveyor-empty-list";
+    std::vector<double> theta_list;
+    bool have_theta = false;
+    int steps = -1;
+    double discount = 1.0;
+    static const struct option longopts[] = {
+        {"mdp", required_argument, nullptr, 'm'},     {"onion", no_argument, nullptr, 'o'},
+        {"start", required_argument, nullptr, 'S'},   {"theta", required_argument, nullptr, 't'},
+        {"steps", required_argument, nullptr, 'T'},   {"discount", required_argument, nullptr, 'g'},
+        {"experts", required_argument, nullptr, 'e'}, {"model-out", required_argument, nullptr, 'M'},
+        {"help", no_argument, nullptr, 'h'},          {nullptr, 0, nullptr, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "h", longopts, nullptr)) != -1) {
+        switch (c) {
+        case 'm': mdp_path = optarg; break;
+        case 'o': mdp_path.clear(); break;
+        case 'S': start_name = optarg; break;
+        case 't':
+            if (!parse_list(optarg, theta_list)) {
+                std::fprintf(stderr, "memtirl-solve: --theta needs comma-separated finite numbers\n");
+                return 2;
+            }
+            have_theta = true;
+            break;
+        case 'T': {
+            char *end;
+            long v = std::strtol(optarg, &end, 10);
+            if (*end || v <= 0 || v > 100000) {
+                std::fprintf(stderr, "memtirl-solve: --steps must be in 1..100000\n");
+                return 2;
+            }
+            steps = static_cast<int>(v);
+            break;
+        }
+        case 'g': {
+            char *end;
+            discount = std::strtod(optarg, &end);
+            if (*end || !(discount > 0.0 && discount <= 1.0)) {
+                std::fprintf(stderr, "memtirl-solve: --discount must be in (0, 1]\n");
+                return 2;
+            }
+            break;
+        }
+        case 'e': experts = optarg; break;
+        case 'M': model_out = optarg; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (optind < argc) {
+        std::fprintf(stderr, "memtirl-solve: unexpected argument '%s'\n", argv[optind]);
+        return 2;
+    }
+    if (experts.empty() != model_out.empty()) {
+        std::fprintf(stderr, "memtirl-solve: --experts and --model-out go together\n");
+        return 2;
+    }
+    if (experts.empty() && !have_theta) {
+        usage(stderr);
+        return 2;
+    }
+    Expected<TabularMdp> mdp = [&]() -> Expected<TabularMdp> {
+        if (!mdp_path.empty())
+            return load_mdp(mdp_path);
+        int mode = om_start_mode_from_name(start_name.c_str());
+        if (mode < 0)
+            return Status::invalid("unknown start mode '" + start_name + "'");
+        return onion_mdp(mode);
+    }();
+    if (!mdp) {
+        std::fprintf(stderr, "memtirl-solve: %s\n", mdp.error().c_str());
+        return mdp.status().code() == ErrorCode::kIo ? 1 : 2;
+    }
+
+    if (!experts.empty()) {
+        Expected<std::vector<Behaviour>> bs = load_behaviours(experts == "default" ? "" : experts);
+        if (!bs) {
+            std::fprintf(stderr, "memtirl-solve: %s\n", bs.error().c_str());
+            return 2;
+        }
+        Expected<memtirl::learned_model_t> model = expert_model(*mdp, *bs);
+        if (!model) {
+            std::fprintf(stderr, "memtirl-solve: %s\n", model.error().c_str());
+            return model.status().code() == ErrorCode::kInvalidArgument ? 2 : 1;
+        }
+        Status st = write_model_file(model_out, *model);
+        if (!st) {
+            std::fprintf(stderr, "memtirl-solve: %s\n", st.message().c_str());
+            return 1;
+        }
+        std::fprintf(stderr, "memtirl-solve: wrote %d expert behaviours to %s\n",
+                     model->num_behaviours, model_out.c_str());
+        if (!have_theta)
+            return 0;
+    }
+
+    Eigen::VectorXd theta = Eigen::Map<Eigen::VectorXd>(theta_list.data(), theta_list.size());
+    Status st = check_theta(*mdp, theta);
+    if (!st) {
+        std::fprintf(stderr, "memtirl-solve: --theta: %s\n", st.message().c_str());
+        return 2;
+    }
+    if (steps < 0)
+        steps = mdp->horizon;
+    Expected<SoftValueResult> soft = soft_value_iteration(*mdp, theta, steps, discount);
+    if (!soft) {
+        std::fprintf(stderr, "memtirl-solve: %s\n", soft.error().c_str());
+        return 1;
+    }
+    Expected<Visitation> vis = forward_visitation(*mdp, soft->log_policy, mdp->start, steps);
+    if (!vis) {
+        std::fprintf(stderr, "memtirl-solve: %s\n", vis.error().c_str());
+        return 1;
+    }
+    TrajectoryMaxEnt traj(*mdp);
+    if (!(st = traj.backward(theta, steps))) {
+        std::fprintf(stderr, "memtirl-solve: %s\n", st.message().c_str());
+        return 1;
+    }
+    Eigen::VectorXd traj_f = traj.expected_features(mdp->start, steps);
+    double log_z = 0.0;
+    for (int s = 0; s < mdp->num_states; ++s)
+        if (mdp->start(s) > 0.0)
+            log_z += mdp->start(s) * traj.log_partition(s, steps);
+    Expected<ValueFunction> opt = optimal_policy(*mdp, theta);
+    if (!opt) {
+        std::fprintf(stderr, "memtirl-solve: %s\n", opt.error().c_str());
+        return 1;
+    }
+
+    std::printf("{\n  \"num_states\": %d,\n  \"num_actions\": %d,\n  \"num_features\": %d,\n",
+                mdp->num_states, mdp->num_actions, mdp->num_features);
+    std::printf("  \"steps\": %d,\n  \"soft_discount\": %.17g,\n  \"discount\": %.17g,\n  \"theta\": ",
+                steps, discount, mdp->discount);
+    print_vector(theta);
+    std::printf(",\n  \"soft_policy\": [\n");
+    for (int s = 0; s < mdp->num_states; ++s) {
+        Eigen::VectorXd row = Eigen::VectorXd::Zero(mdp->num_actions);
+        for (int r = mdp->state_row_begin[s]; r < mdp->state_row_begin[s + 1]; ++r)
+            row(mdp->row_action[r]) = std::exp(soft->log_policy(r, 0));
+        std::printf("    ");
+        print_vector(row);
+        std::printf("%s\n", s + 1 < mdp->num_states ? "," : "");
+    }
+    std::printf("  ],\n  \"expected_feature_counts\": ");
+    print_vector(vis->features);
+    std::printf(",\n  \"soft_value_start\": %.17g,\n", mdp->start.dot(soft->V.col(0)));
+    std::printf("  \"trajectory_maxent\": {\"expected_feature_counts\": ");
+    print_vector(traj_f);
+    std::printf(", \"log_partition_start\": %.17g},\n  \"optimal_policy\": [", log_z);
+    for (int s = 0; s < mdp->num_states; ++s)
+        std::printf("%s%d", s ? ", " : "", opt->policy[s]);
+    std::printf("],\n  \"optimal_value_start\": %.17g\n}\n", mdp->start.dot(opt->V));
+    return 0;
+}
