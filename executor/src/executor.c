@@ -86,8 +86,40 @@ int ex_world_from_msg(const memtirl_world_state_t *m, ex_world_t *out, char *err
     return 0;
 }
 
+void ex_inspected_clear(ex_inspected_t *in)
+{
+    in->count = 0;
+    in->next = 0;
+}
+
+void ex_inspected_add(ex_inspected_t *in, int32_t id)
+{
+    if (ex_inspected_has(in, id))
+        return;
+    in->ids[in->next] = id;
+    in->next = (in->next + 1) % EX_MAX_INSPECTED;
+    if (in->count < EX_MAX_INSPECTED)
+        in->count++;
+}
+
+int ex_inspected_has(const ex_inspected_t *in, int32_t id)
+{
+    for (int i = 0; i < in->count; ++i)
+        if (in->ids[i] == id)
+            return 1;
+    return 0;
+}
+
+int ex_effective_prediction(int pred, int32_t id, int list_status, const ex_inspected_t *in)
+{
+    if (pred != OM_PRED_UNKNOWN && list_status == OM_LIST_UNAVAILABLE && in &&
+        !ex_inspected_has(in, id))
+        return OM_PRED_UNKNOWN;
+    return pred;
+}
+
 int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last_prediction,
-                 int *state)
+                 const ex_inspected_t *in, int *state)
 {
     if (focus < 0)
         return EX_MAP_NO_FOCUS;
@@ -105,6 +137,7 @@ int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last
     }
     f.gripper = w->gripper;
     f.list = w->list_status;
+    f.prediction = ex_effective_prediction(f.prediction, focus, f.list, in);
     int s = om_state_encode(&f);
     if (s < 0)
         return EX_MAP_INCONSISTENT;
@@ -112,13 +145,16 @@ int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last
     return EX_MAP_OK;
 }
 
-int32_t ex_pick_new_onion(const ex_world_t *w, om_rng_t *rng)
+int32_t ex_pick_new_onion(const ex_world_t *w, const ex_inspected_t *in, om_rng_t *rng)
 {
     int32_t candidates[EX_MAX_ONIONS];
     int n = 0;
-    for (int i = 0; i < w->num_onions; ++i)
-        if (w->onions[i].location == OM_ONION_CONVEYOR && w->onions[i].prediction == OM_PRED_UNKNOWN)
-            candidates[n++] = w->onions[i].id;
+    for (int i = 0; i < w->num_onions; ++i) {
+        const ex_onion_t *o = &w->onions[i];
+        if (o->location == OM_ONION_CONVEYOR &&
+            ex_effective_prediction(o->prediction, o->id, OM_LIST_UNAVAILABLE, in) == OM_PRED_UNKNOWN)
+            candidates[n++] = o->id;
+    }
     if (n == 0)
         return -1;
     return candidates[om_rng_below(rng, (uint32_t)n)];

@@ -124,6 +124,7 @@ typedef struct executor {
     int focus_loc, focus_pred;
     ex_demo_t demo;
     int demo_active;
+    ex_inspected_t inspected; /* onions judged by close inspection */
 
     /* status */
     int8_t state;
@@ -443,13 +444,9 @@ static int cond_claim_possible(executor_t *st, const void *arg)
     const idle_arg_t *a = arg;
     if (a->target_batches > 0 && st->batches_this_run >= a->target_batches)
         return 1;
-    if (st->world.run_id != a->run_id || st->world.batch_id != a->batch_id)
-        return 1;
-    for (int i = 0; i < st->world.num_onions; ++i)
-        if (st->world.onions[i].location == OM_ONION_CONVEYOR &&
-            st->world.onions[i].prediction == OM_PRED_UNKNOWN)
-            return 1;
-    return 0;
+    /* Onions never become unknown again, so only a new batch (or run) can
+     * bring a claimable one; waiting for it cannot spin. */
+    return st->world.run_id != a->run_id || st->world.batch_id != a->batch_id;
 }
 
 /* Waits for the simulator after it went silent or restarted. */
@@ -576,7 +573,7 @@ static void remember_focus(executor_t *st)
 /* Chooses a new onion in focus without acting (episode start, lost focus). */
 static int refocus(executor_t *st)
 {
-    st->focus = ex_pick_new_onion(&st->world, &st->rng_target);
+    st->focus = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
     if (st->focus < 0)
         st->focus = ex_next_in_list(&st->world);
     st->focus_loc = st->focus_pred = -1;
@@ -584,8 +581,8 @@ static int refocus(executor_t *st)
     return st->focus >= 0 ? 0 : -1;
 }
 
-/* Waits until a claim can find an onion: the batch changes or an unknown
- * onion appears. Never records a step. */
+/* Waits until a claim can find an onion, i.e. for the next batch. Never
+ * records a step. */
 static int idle_for_onions(executor_t *st, int target_batches)
 {
     idle_arg_t a = {st->world.batch_id, st->world.run_id, target_batches};
@@ -614,7 +611,7 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
             return STEP_IDLE;
     }
     int s;
-    int m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &s);
+    int m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &st->inspected, &s);
     if (m != EX_MAP_OK) {
         if (m == EX_MAP_FOCUS_GONE)
             st->onions_vanished++;
@@ -624,7 +621,7 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
             resync(st);
         if (refocus(st) != 0)
             return idle_for_onions(st, target_batches);
-        m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &s);
+        m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &st->inspected, &s);
         if (m != EX_MAP_OK) {
             /* wait for a newer world rather than spin on an inconsistent one */
             int64_t c = st->world_count;
@@ -653,7 +650,7 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
     int32_t claimed = -1;
     if (a == OM_ACT_CLAIM_NEW_ONION ||
         (a == OM_ACT_CLAIM_NEXT_IN_LIST && st->world.list_status != OM_LIST_NOT_EMPTY)) {
-        claimed = ex_pick_new_onion(&st->world, &st->rng_target);
+        claimed = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
     } else if (a == OM_ACT_CLAIM_NEXT_IN_LIST) {
         claimed = ex_next_in_list(&st->world);
     }
@@ -729,19 +726,21 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
     if (result_ok && (a == OM_ACT_CLAIM_NEW_ONION || a == OM_ACT_CLAIM_NEXT_IN_LIST)) {
         st->focus = claimed;
         st->focus_loc = st->focus_pred = -1;
+    } else if (result_ok && a == OM_ACT_INSPECT_AFTER_PICKING) {
+        ex_inspected_add(&st->inspected, st->focus);
     } else if (result_ok && a == OM_ACT_INSPECT_WITHOUT_PICKING) {
         /* The MDP's roll moves the focus to the first onion it lists, or to
          * an onion it left unknown when it found no blemish. */
         int32_t next = ex_next_in_list(&st->world);
         if (next < 0)
-            next = ex_pick_new_onion(&st->world, &st->rng_target);
+            next = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
         if (next >= 0) {
             st->focus = next;
             st->focus_loc = st->focus_pred = -1;
         }
     }
     int s2;
-    m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &s2);
+    m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &st->inspected, &s2);
     if (m != EX_MAP_OK) {
         if (m == EX_MAP_FOCUS_GONE)
             st->onions_vanished++;

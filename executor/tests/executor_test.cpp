@@ -199,12 +199,12 @@ TEST(MapState, TakesOnionFactorsFromTheFocusAndTheRestFromTheWorld)
     wm.m.list_status = OM_LIST_UNAVAILABLE;
     ex_world_t w = wm.world();
     int s = -1;
-    ASSERT_EQ(ex_map_state(&w, 2, -1, -1, &s), EX_MAP_OK);
+    ASSERT_EQ(ex_map_state(&w, 2, -1, -1, nullptr, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_IN_FRONT, OM_PRED_BLEMISHED, OM_GRIPPER_IN_FRONT, OM_LIST_UNAVAILABLE));
-    ASSERT_EQ(ex_map_state(&w, 3, -1, -1, &s), EX_MAP_OK);
+    ASSERT_EQ(ex_map_state(&w, 3, -1, -1, nullptr, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_PLACED, OM_PRED_UNBLEMISHED, OM_GRIPPER_IN_FRONT, OM_LIST_UNAVAILABLE));
-    EXPECT_EQ(ex_map_state(&w, -1, -1, -1, &s), EX_MAP_NO_FOCUS);
-    EXPECT_EQ(ex_map_state(&w, 9, -1, -1, &s), EX_MAP_FOCUS_GONE);
+    EXPECT_EQ(ex_map_state(&w, -1, -1, -1, nullptr, &s), EX_MAP_NO_FOCUS);
+    EXPECT_EQ(ex_map_state(&w, 9, -1, -1, nullptr, &s), EX_MAP_FOCUS_GONE);
 }
 
 TEST(MapState, HeldOnionWithGripperElsewhereIsInconsistent)
@@ -215,7 +215,7 @@ TEST(MapState, HeldOnionWithGripperElsewhereIsInconsistent)
     wm.m.held_onion = 2;
     ex_world_t w = wm.world();
     int s;
-    EXPECT_EQ(ex_map_state(&w, 2, -1, -1, &s), EX_MAP_INCONSISTENT);
+    EXPECT_EQ(ex_map_state(&w, 2, -1, -1, nullptr, &s), EX_MAP_INCONSISTENT);
 }
 
 TEST(MapState, AnOnionThatLeftFromTheBinStaysInTheBin)
@@ -226,11 +226,11 @@ TEST(MapState, AnOnionThatLeftFromTheBinStaysInTheBin)
     wm.m.gripper_location = OM_GRIPPER_BIN;
     ex_world_t w = wm.world();
     int s;
-    ASSERT_EQ(ex_map_state(&w, 5, OM_ONION_IN_BIN, OM_PRED_BLEMISHED, &s), EX_MAP_OK);
+    ASSERT_EQ(ex_map_state(&w, 5, OM_ONION_IN_BIN, OM_PRED_BLEMISHED, nullptr, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_IN_BIN, OM_PRED_BLEMISHED, OM_GRIPPER_BIN, OM_LIST_UNAVAILABLE));
     // gone from the conveyor: vanished, the MDP cannot say where it is
-    EXPECT_EQ(ex_map_state(&w, 8, OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, &s), EX_MAP_FOCUS_GONE);
-    EXPECT_EQ(ex_map_state(&w, 5, -1, -1, &s), EX_MAP_FOCUS_GONE);
+    EXPECT_EQ(ex_map_state(&w, 8, OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, nullptr, &s), EX_MAP_FOCUS_GONE);
+    EXPECT_EQ(ex_map_state(&w, 5, -1, -1, nullptr, &s), EX_MAP_FOCUS_GONE);
 }
 
 TEST(Targets, ClaimNewOnionPicksOnlyUnpredictedConveyorOnionsUniformly)
@@ -247,7 +247,7 @@ TEST(Targets, ClaimNewOnionPicksOnlyUnpredictedConveyorOnionsUniformly)
     om_rng_seed(&rng, 3);
     int count[7] = {0};
     for (int i = 0; i < 3000; ++i) {
-        int32_t id = ex_pick_new_onion(&w, &rng);
+        int32_t id = ex_pick_new_onion(&w, nullptr, &rng);
         ASSERT_TRUE(id == 1 || id == 4 || id == 6) << id;
         count[id]++;
     }
@@ -258,7 +258,7 @@ TEST(Targets, ClaimNewOnionPicksOnlyUnpredictedConveyorOnionsUniformly)
     om_rng_seed(&a, 99);
     om_rng_seed(&b, 99);
     for (int i = 0; i < 20; ++i)
-        EXPECT_EQ(ex_pick_new_onion(&w, &a), ex_pick_new_onion(&w, &b));
+        EXPECT_EQ(ex_pick_new_onion(&w, nullptr, &a), ex_pick_new_onion(&w, nullptr, &b));
 }
 
 TEST(Targets, NoCandidateGivesMinusOne)
@@ -268,7 +268,7 @@ TEST(Targets, NoCandidateGivesMinusOne)
     ex_world_t w = wm.world();
     om_rng_t rng;
     om_rng_seed(&rng, 1);
-    EXPECT_EQ(ex_pick_new_onion(&w, &rng), -1);
+    EXPECT_EQ(ex_pick_new_onion(&w, nullptr, &rng), -1);
     EXPECT_EQ(ex_next_in_list(&w), -1);
 }
 
@@ -586,4 +586,49 @@ TEST(Outcome, CountsFromBatchResults)
     loc[0] = 9;
     EXPECT_EQ(ex_outcome_add_batch(&o, &b), -1);
     EXPECT_EQ(o.batches, 2);
+}
+
+TEST(RollPredictions, AreForgottenWithTheirList)
+{
+    WorldMsg wm;
+    wm.add(1, OM_ONION_CONVEYOR, OM_PRED_BLEMISHED);   // judged by a roll
+    wm.add(2, OM_ONION_CONVEYOR, OM_PRED_UNBLEMISHED); // judged by a roll
+    wm.add(3, OM_ONION_PLACED, OM_PRED_UNBLEMISHED);   // inspected, placed back
+    wm.add(4, OM_ONION_CONVEYOR, OM_PRED_BLEMISHED);   // inspected (e.g. dropped back)
+    wm.m.list_status = OM_LIST_UNAVAILABLE;
+    ex_world_t w = wm.world();
+    ex_inspected_t in;
+    ex_inspected_clear(&in);
+    ex_inspected_add(&in, 3);
+    ex_inspected_add(&in, 4);
+    ex_inspected_add(&in, 4);
+    EXPECT_EQ(in.count, 2);
+    int s;
+    ASSERT_EQ(ex_map_state(&w, 1, -1, -1, &in, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_UNKNOWN, OM_GRIPPER_HOME, OM_LIST_UNAVAILABLE));
+    ASSERT_EQ(ex_map_state(&w, 4, -1, -1, &in, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, OM_GRIPPER_HOME, OM_LIST_UNAVAILABLE));
+    om_rng_t rng;
+    om_rng_seed(&rng, 2);
+    for (int i = 0; i < 50; ++i) {
+        int32_t id = ex_pick_new_onion(&w, &in, &rng);
+        EXPECT_TRUE(id == 1 || id == 2) << id;
+    }
+    // while the list exists the roll's prediction is what the MDP sees
+    wm.m.list_status = OM_LIST_NOT_EMPTY;
+    wm.list = {1};
+    w = wm.world();
+    ASSERT_EQ(ex_map_state(&w, 1, -1, -1, &in, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, OM_GRIPPER_HOME, OM_LIST_NOT_EMPTY));
+}
+
+TEST(RollPredictions, TheInspectedRingIsBounded)
+{
+    ex_inspected_t in;
+    ex_inspected_clear(&in);
+    for (int32_t id = 0; id < 3 * EX_MAX_INSPECTED; ++id)
+        ex_inspected_add(&in, id);
+    EXPECT_EQ(in.count, EX_MAX_INSPECTED);
+    EXPECT_TRUE(ex_inspected_has(&in, 3 * EX_MAX_INSPECTED - 1));
+    EXPECT_FALSE(ex_inspected_has(&in, 0));
 }

@@ -66,6 +66,31 @@ int ex_world_from_msg(const memtirl_world_state_t *msg, ex_world_t *out, char *e
 /** Index of onion @p id in @p w, or -1 when absent. */
 int ex_world_find(const ex_world_t *w, int32_t id);
 
+/**
+ * Onions whose prediction came from a close inspection (InspectAfterPicking)
+ * rather than from a roll. A ring of the most recent EX_MAX_INSPECTED ids:
+ * ids are never reused and a batch holds far fewer onions.
+ */
+#define EX_MAX_INSPECTED 256
+typedef struct ex_inspected {
+    int count;
+    int next;
+    int32_t ids[EX_MAX_INSPECTED];
+} ex_inspected_t;
+
+void ex_inspected_clear(ex_inspected_t *in);
+void ex_inspected_add(ex_inspected_t *in, int32_t id);
+int ex_inspected_has(const ex_inspected_t *in, int32_t id);
+
+/**
+ * The prediction factor the MDP sees for onion @p id with reported prediction
+ * @p pred: a roll's predictions live only as long as its list, so with the
+ * list unavailable an onion judged only by a roll is unknown again (the MDP
+ * forgets the list when ClaimNextInList finds it empty). @p in may be NULL
+ * (every prediction then counts as a close inspection's).
+ */
+int ex_effective_prediction(int pred, int32_t id, int list_status, const ex_inspected_t *in);
+
 /* Results of ex_map_state(). */
 enum ex_map_status {
     EX_MAP_OK = 0,
@@ -84,14 +109,15 @@ enum ex_map_status {
  * Returns EX_MAP_OK and writes @p state, or a negative enum ex_map_status.
  */
 int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last_prediction,
-                 int *state);
+                 const ex_inspected_t *in, int *state);
 
 /**
- * Target of ClaimNewOnion: an onion on the conveyor (location ON_CONVEYOR)
- * whose prediction is still unknown, drawn uniformly with @p rng.
- * Returns its id, or -1 when there is none.
+ * Target of ClaimNewOnion (and of ClaimNextInList on an empty list): an onion
+ * on the conveyor (location ON_CONVEYOR) whose prediction is unknown to the
+ * MDP once the list is unavailable (see ex_effective_prediction()), drawn
+ * uniformly with @p rng. Returns its id, or -1 when there is none.
  */
-int32_t ex_pick_new_onion(const ex_world_t *w, om_rng_t *rng);
+int32_t ex_pick_new_onion(const ex_world_t *w, const ex_inspected_t *in, om_rng_t *rng);
 
 /** Target of ClaimNextInList: the first listed onion still on the conveyor, or -1. */
 int32_t ex_next_in_list(const ex_world_t *w);
