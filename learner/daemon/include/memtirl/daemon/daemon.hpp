@@ -1,0 +1,55 @@
+/**
+ * @file daemon.hpp
+ * @brief memtirl-learner as a library: configuration and the run loop.
+ *
+ * Threads: the calling thread runs the LCM loop (poll on LCM's fd, a wake
+ * pipe fed by the worker, and a signal pipe, with a timeout that is the
+ * time to the next status; no busy-waiting). It validates messages, does
+ * the store's group commit, queues requests and publishes status and
+ * models. One std::thread runs learning; it gets a private copy of the
+ * demonstrations, reports progress and its result under a mutex, wakes
+ * the loop through the pipe, and stops early when the cancel flag is set.
+ * docs/learner-daemon.md describes channels, store format and behaviour.
+ */
+#ifndef MEMTIRL_DAEMON_DAEMON_HPP
+#define MEMTIRL_DAEMON_DAEMON_HPP
+
+#include <cstddef>
+#include <string>
+
+namespace memtirl::daemon {
+
+struct DaemonConfig {
+    std::string lcm_url;          ///< empty: $LCM_DEFAULT_URL, else LCM's default
+    size_t recv_buf_size = 4u << 20; ///< added to a udpm URL that sets none; 0 = leave the URL alone
+    std::string store_dir;        ///< empty: memory only (nothing survives a restart)
+    double status_hz = 1.0;
+    double progress_hz = 5.0;     ///< extra LEARNER_STATUS while learning, at most this often
+    std::string experts_path;     ///< true expert weights for the ILE (domain/behaviours.h format)
+    bool evaluate_labels = false; ///< subscribe DEMONSTRATION_LABEL, for the ILE only
+    int start_mode = -1;          ///< om_start_mode of the MDP (ILE states); -1 = OM_START_DEFAULT
+    int steps = 50;               ///< horizon of the learner's MDP
+    size_t max_demos = 20000;     ///< demonstrations held at most (learned_model_t.MAX_DEMOS)
+    size_t max_queue = 8;         ///< queued learn requests at most
+    size_t max_batch = 4096;      ///< messages handled per group commit at most
+    double republish_s = 0.0;     ///< re-publish the last model this often; 0 = at start and after learning only
+    bool verbose = false;
+};
+
+/** Exit codes of memtirl-learner (also in --help). */
+enum ExitCode {
+    kExitOk = 0,       ///< SIGINT/SIGTERM, clean shutdown
+    kExitUsage = 64,   ///< bad command line
+    kExitStore = 65,   ///< the store cannot be opened or repaired
+    kExitLcm = 66,     ///< LCM could not be created
+    kExitConfig = 67,  ///< the MDP or the experts file could not be loaded
+};
+
+/** Runs the daemon until SIGINT/SIGTERM (installed here). Returns an ExitCode. */
+int run_daemon(const DaemonConfig &config);
+
+/** Adds recv_buf_size=@p bytes to a udpm:// URL that has no recv_buf_size. */
+std::string with_recv_buf(const std::string &url, size_t bytes);
+
+} // namespace memtirl::daemon
+#endif

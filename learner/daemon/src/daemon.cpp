@@ -1,0 +1,770 @@
+#include "memtirl/daemon/daemon.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cerrno>
+#include <cmath>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "memtirl/daemon/store.hpp"
+#include "memtirl/daemon/validate.hpp"
+#include "memtirl/demonstration_label_t.hpp"
+#include "memtirl/learn_request_t.hpp"
+#include "memtirl/learned_model_t.hpp"
+#include "memtirl/learner/method.hpp"
+#include "memtirl/learner/metrics.hpp"
+#include "memtirl/learner/model_file.hpp"
+#include "memtirl/learner/tabular_mdp.hpp"
+#include "memtirl/learner_status_t.hpp"
+#include "memtirl/onion_mdp.h"
+
+namespace memtirl::daemon {
+
+namespace ml = memtirl::learner;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// The one piece of process-wide state: a signal handler can only reach a
+// global. It holds the write end of the signal pipe.
+volatile sig_atomic_t g_signal_fd = -1;
+
+void on_signal(int)
+{
+    const int saved = errno;
+    if (g_signal_fd >= 0) {
+        const char c = 's';
+        ssize_t ignored = write(g_signal_fd, &c, 1);
+        (void)ignored;
+    }
+    errno = saved;
+}
+
+int64_t wall_utime()
+{
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
+}
+
+double seconds_between(Clock::time_point a, Clock::time_point b)
+{
+    return std::chrono::duration<double>(b - a).count();
+}
+
+bool make_pipe(int fds[2])
+{
+    if (pipe2(fds, O_CLOEXEC | O_NONBLOCK) != 0) return false;
+    return true;
+}
+
+void drain_fd(int fd)
+{
+    char buf[256];
+    while (read(fd, buf, sizeof buf) > 0) {
+    }
+}
+
+/** What the worker is given: everything it reads is its own copy, except the
+ *  MDP and experts, which are immutable once the daemon runs. */
+struct Job {
+    Request request;
+    std::vector<ml::Trajectory> demos;
+    std::vector<int64_t> demo_ids;
+    std::vector<int> labels; ///< true behaviour per demo (evaluation), -1 unknown
+};
+
+struct JobResult {
+    Request request;
+    memtirl::learned_model_t model; ///< model_id, seq, utime filled by the loop
+    Clock::time_point learning_ended;
+    bool nonfinite = false;
+};
+
+constexpr int kRejectKinds = 8;
+
+} // namespace
+
+std::string with_recv_buf(const std::string &url, size_t bytes)
+{
+    if (bytes == 0 || url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size") != std::string::npos)
+        return url;
+    return url + (url.find('?') == std::string::npos ? "?" : "&") +
+           "recv_buf_size=" + std::to_string(bytes);
+}
+
+namespace {
+
+/** The daemon's single state struct. */
+class Daemon {
+public:
+    explicit Daemon(const DaemonConfig &cfg) : cfg_(cfg) {}
+    ~Daemon() { shutdown_worker(); close_pipes(); }
+
+    int run();
+
+private:
+    // --- setup ---
+    int init();
+    void close_pipes();
+
+    // --- LCM handlers (main thread) ---
+    void on_demonstration(const lcm::ReceiveBuffer *rbuf, const std::string &channel);
+    void on_request(const lcm::ReceiveBuffer *rbuf, const std::string &channel);
+    void on_label(const lcm::ReceiveBuffer *rbuf, const std::string &channel);
+
+    // --- loop pieces ---
+    void commit_batch();
+    void reject(Reject why, const std::string &text);
+    void note_error(const std::string &text);
+    void publish_status(Clock::time_point now);
+    void log_rejections(Clock::time_point now, bool force);
+    void maybe_dispatch();
+    void handle_worker_events(Clock::time_point now);
+    void finish(JobResult &&r);
+    void reply_failed(const Request &req, const std::string &why);
+    void publish_model(memtirl::learned_model_t &model);
+
+    // --- worker thread ---
+    void worker_main();
+    JobResult run_job(Job &job);
+    void shutdown_worker();
+
+    DaemonConfig cfg_;
+    std::unique_ptr<lcm::LCM> lcm_;
+    std::string url_;
+    DemoStore store_;
+    ml::TabularMdp mdp_;
+    std::vector<ml::Behaviour> experts_;
+    std::unordered_map<int64_t, int> labels_;
+
+    int wake_[2] = {-1, -1};
+    int sig_[2] = {-1, -1};
+
+    Clock::time_point started_ = Clock::now();
+    int64_t status_seq_ = 0;
+    int64_t model_seq_ = 0;
+    int64_t next_model_id_ = 1;
+    memtirl::learner_status_t st_{}; // counters and last progress live here
+
+    // Rejections since the last log line, by Reject value.
+    int64_t recent_rejects_[kRejectKinds] = {};
+    std::string recent_reject_text_;
+    Clock::time_point last_reject_log_{};
+    int64_t batch_accepted_ = 0;
+
+    std::deque<Request> queue_;
+    bool running_ = false;
+    Request running_req_;
+    Clock::time_point last_progress_status_{};
+    bool io_error_ = false;
+
+    // Worker interface.
+    std::thread worker_;
+    std::mutex mu_;
+    std::condition_variable cv_;
+    std::optional<Job> job_;            // guarded by mu_
+    std::optional<JobResult> result_;   // guarded by mu_
+    ml::Progress progress_;             // guarded by mu_
+    bool progress_new_ = false;         // guarded by mu_
+    bool quit_ = false;                 // guarded by mu_
+    std::atomic<bool> cancel_{false};
+};
+
+int Daemon::init()
+{
+    const int start = cfg_.start_mode < 0 ? OM_START_DEFAULT : cfg_.start_mode;
+    auto mdp = ml::onion_mdp(start, 0.99, cfg_.steps);
+    if (!mdp) {
+        std::fprintf(stderr, "memtirl-learner: cannot build the MDP: %s\n", mdp.error().c_str());
+        return kExitConfig;
+    }
+    mdp_ = std::move(*mdp);
+    if (!cfg_.experts_path.empty()) {
+        auto ex = ml::load_behaviours(cfg_.experts_path);
+        if (!ex) {
+            std::fprintf(stderr, "memtirl-learner: --experts: %s\n", ex.error().c_str());
+            return kExitConfig;
+        }
+        experts_ = std::move(*ex);
+    }
+
+    DemoStore::OpenReport rep;
+    Status s = store_.open(cfg_.store_dir, cfg_.max_demos, &rep);
+    if (!s) {
+        std::fprintf(stderr, "memtirl-learner: store: %s\n", s.message().c_str());
+        return kExitStore;
+    }
+    if (rep.log.truncated) {
+        char buf[512];
+        std::snprintf(buf, sizeof buf, "store: %s; cut %llu bytes at offset %llu%s%s",
+                      rep.log.problem.c_str(), (unsigned long long)rep.log.cut_bytes,
+                      (unsigned long long)rep.log.valid_bytes,
+                      rep.log.saved_tail.empty() ? "" : ", saved to ",
+                      rep.log.saved_tail.c_str());
+        std::fprintf(stderr, "memtirl-learner: %s\n", buf);
+        st_.last_error = buf;
+    }
+    if (rep.over_capacity)
+        std::fprintf(stderr, "memtirl-learner: store holds %zu demonstrations beyond --max-demos %zu; "
+                     "they are kept on disk but not loaded\n", rep.over_capacity, cfg_.max_demos);
+    if (!cfg_.store_dir.empty())
+        std::fprintf(stderr, "memtirl-learner: store %s: %zu demonstrations, %zu models, %zu duplicates skipped\n",
+                     store_.log().path().c_str(), rep.demos, rep.models, rep.duplicates);
+    next_model_id_ = store_.last_model_id() + 1;
+    st_.last_model_id = store_.last_model_id();
+
+    if (!make_pipe(wake_) || !make_pipe(sig_)) {
+        std::fprintf(stderr, "memtirl-learner: pipe: %s\n", std::strerror(errno));
+        return kExitLcm;
+    }
+
+    std::string url = cfg_.lcm_url;
+    if (url.empty()) {
+        const char *env = std::getenv("LCM_DEFAULT_URL");
+        url = env ? env : "udpm://239.255.76.67:7667?ttl=0";
+    }
+    url_ = with_recv_buf(url, cfg_.recv_buf_size);
+    lcm_ = std::make_unique<lcm::LCM>(url_);
+    if (!lcm_->good()) {
+        std::fprintf(stderr, "memtirl-learner: cannot create LCM on %s\n", url_.c_str());
+        return kExitLcm;
+    }
+    lcm_->subscribe("DEMONSTRATION", &Daemon::on_demonstration, this);
+    lcm_->subscribe("LEARN_REQUEST", &Daemon::on_request, this);
+    if (cfg_.evaluate_labels) lcm_->subscribe("DEMONSTRATION_LABEL", &Daemon::on_label, this);
+
+    g_signal_fd = sig_[1];
+    struct sigaction sa;
+    std::memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    signal(SIGPIPE, SIG_IGN);
+
+    st_.state = memtirl::learner_status_t::STATE_IDLE;
+    st_.request_id = 0;
+    worker_ = std::thread(&Daemon::worker_main, this);
+    return kExitOk;
+}
+
+void Daemon::close_pipes()
+{
+    if (g_signal_fd == sig_[1]) g_signal_fd = -1;
+    for (int *p : {wake_, sig_})
+        for (int i = 0; i < 2; ++i)
+            if (p[i] >= 0) {
+                close(p[i]);
+                p[i] = -1;
+            }
+}
+
+void Daemon::note_error(const std::string &text)
+{
+    st_.last_error = text.substr(0, 400);
+}
+
+void Daemon::reject(Reject why, const std::string &text)
+{
+    switch (why) {
+    case Reject::kDecode: ++st_.rejected_decode; break;
+    case Reject::kRange: ++st_.rejected_range; break;
+    case Reject::kInadmissible: ++st_.rejected_inadmissible; break;
+    case Reject::kLength: ++st_.rejected_length; break;
+    case Reject::kNonfinite: ++st_.rejected_nonfinite; break;
+    case Reject::kSize: ++st_.rejected_size; break;
+    case Reject::kRequest: ++st_.rejected_request; break;
+    case Reject::kNone: return;
+    }
+    ++recent_rejects_[static_cast<int>(why)];
+    recent_reject_text_ = text;
+    note_error(text);
+}
+
+void Daemon::log_rejections(Clock::time_point now, bool force)
+{
+    int64_t total = 0;
+    for (int64_t n : recent_rejects_) total += n;
+    if (total == 0 || (!force && seconds_between(last_reject_log_, now) < 1.0)) return;
+    std::string line = "memtirl-learner: dropped " + std::to_string(total) + " message(s) since the last report (";
+    bool first = true;
+    for (int k = 1; k < kRejectKinds; ++k) {
+        if (recent_rejects_[k] == 0) continue;
+        line += (first ? "" : ", ") + std::string(reject_name(static_cast<Reject>(k))) + " " +
+                std::to_string(recent_rejects_[k]);
+        first = false;
+        recent_rejects_[k] = 0;
+    }
+    recent_rejects_[0] = 0;
+    line += "); last: " + recent_reject_text_ + "\n";
+    std::fputs(line.c_str(), stderr);
+    last_reject_log_ = now;
+}
+
+void Daemon::on_demonstration(const lcm::ReceiveBuffer *rbuf, const std::string &)
+{
+    const auto *data = static_cast<const uint8_t *>(rbuf->data);
+    const size_t len = rbuf->data_size;
+    Demo demo;
+    std::string why;
+    Reject r = parse_demonstration(data, len, &demo, &why);
+    if (r != Reject::kNone) {
+        reject(r, why);
+        return;
+    }
+    const int64_t id = demo.id;
+    switch (store_.stage(std::move(demo), data, len)) {
+    case StageResult::kStaged: break;
+    case StageResult::kDuplicate: ++st_.duplicates_ignored; break;
+    case StageResult::kFull:
+        reject(Reject::kSize, "demo " + std::to_string(id) + ": the store already holds --max-demos " +
+                                  std::to_string(cfg_.max_demos) + " demonstrations");
+        break;
+    case StageResult::kError: note_error("demo " + std::to_string(id) + ": could not be staged"); break;
+    }
+}
+
+void Daemon::on_label(const lcm::ReceiveBuffer *rbuf, const std::string &)
+{
+    memtirl::demonstration_label_t msg;
+    int used = -1;
+    if (rbuf->data_size <= 1024) {
+        try {
+            used = msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size));
+        } catch (const std::exception &) {
+            used = -1;
+        }
+    }
+    if (used < 0 || size_t(used) != rbuf->data_size) {
+        reject(rbuf->data_size > 1024 ? Reject::kSize : Reject::kDecode, "a DEMONSTRATION_LABEL does not decode");
+        return;
+    }
+    if (msg.behaviour < 0 || (!experts_.empty() && msg.behaviour >= int(experts_.size()))) {
+        reject(Reject::kRange, "label of demo " + std::to_string(msg.demo_id) + ": behaviour " +
+                                   std::to_string(msg.behaviour) + " is not in --experts");
+        return;
+    }
+    if (labels_.size() >= cfg_.max_demos && !labels_.count(msg.demo_id)) return; // bounded; evaluation only
+    labels_[msg.demo_id] = msg.behaviour;
+}
+
+void Daemon::on_request(const lcm::ReceiveBuffer *rbuf, const std::string &)
+{
+    Request req;
+    std::string why;
+    Reject r = parse_request(static_cast<const uint8_t *>(rbuf->data), rbuf->data_size, &req, &why);
+    if (r != Reject::kNone) {
+        reject(r, why);
+        return;
+    }
+    if (!ml::make_method(req.method)) {
+        std::string names;
+        for (const auto &n : ml::method_names()) names += (names.empty() ? "" : ", ") + n;
+        reject(Reject::kRequest, "request " + std::to_string(req.request_id) + ": unknown method '" +
+                                     req.method + "' (known: " + names + ")");
+        reply_failed(req, st_.last_error);
+        return;
+    }
+    if (running_ && req.if_busy == memtirl::learn_request_t::IF_BUSY_CANCEL_RUNNING) {
+        cancel_.store(true);
+        queue_.push_front(req);
+        if (queue_.size() > cfg_.max_queue) {
+            Request dropped = queue_.back();
+            queue_.pop_back();
+            reject(Reject::kRequest, "request " + std::to_string(dropped.request_id) +
+                                         ": dropped, the queue is full");
+            reply_failed(dropped, "the request queue is full (" + std::to_string(cfg_.max_queue) + ")");
+        }
+    } else if (queue_.size() >= cfg_.max_queue) {
+        reject(Reject::kRequest, "request " + std::to_string(req.request_id) + ": the queue is full");
+        reply_failed(req, "the request queue is full (" + std::to_string(cfg_.max_queue) + ")");
+        return;
+    } else {
+        queue_.push_back(req);
+    }
+    if (cfg_.verbose)
+        std::fprintf(stderr, "memtirl-learner: request %lld (%s) queued\n", (long long)req.request_id,
+                     req.method.c_str());
+}
+
+void Daemon::commit_batch()
+{
+    const size_t n = store_.pending();
+    if (n == 0) return;
+    auto c = store_.commit();
+    if (!c) {
+        io_error_ = true;
+        note_error("store: " + c.error() + " (" + std::to_string(n) + " demonstrations not accepted)");
+        std::fprintf(stderr, "memtirl-learner: %s\n", st_.last_error.c_str());
+        return;
+    }
+    io_error_ = false;
+    st_.demonstrations_accepted += int64_t(*c);
+}
+
+void Daemon::publish_status(Clock::time_point now)
+{
+    st_.utime = wall_utime();
+    st_.seq = status_seq_++;
+    st_.uptime = seconds_between(started_, now);
+    st_.state = io_error_ ? memtirl::learner_status_t::STATE_ERROR
+                          : running_ ? memtirl::learner_status_t::STATE_LEARNING
+                                     : memtirl::learner_status_t::STATE_IDLE;
+    st_.queued_requests = static_cast<int32_t>(queue_.size());
+    st_.demonstrations_held = static_cast<int32_t>(store_.demos().size());
+    lcm_->publish("LEARNER_STATUS", &st_);
+}
+
+void Daemon::reply_failed(const Request &req, const std::string &why)
+{
+    // A request that never ran gets an answer so that a waiting client can
+    // stop waiting; it is no model, so it has id 0 and is not stored.
+    memtirl::learned_model_t m;
+    m.utime = wall_utime();
+    m.seq = model_seq_++;
+    m.model_id = 0;
+    m.request_id = req.request_id;
+    m.method = req.method;
+    m.status = memtirl::learned_model_t::STATUS_FAILED;
+    m.error = why;
+    m.iterations = 0;
+    m.seconds = 0;
+    m.objective = 0;
+    m.has_ile = 0;
+    m.ile = 0;
+    m.ile_pct = 0;
+    m.num_behaviours = 0;
+    m.num_demos = 0;
+    lcm_->publish("LEARNED_MODEL", &m);
+}
+
+void Daemon::maybe_dispatch()
+{
+    if (running_ || queue_.empty()) return;
+    Request req = queue_.front();
+    queue_.pop_front();
+    const auto &demos = store_.demos();
+    if (demos.empty()) {
+        reply_failed(req, "no demonstrations held");
+        note_error("request " + std::to_string(req.request_id) + ": no demonstrations held");
+        return;
+    }
+    Job job;
+    job.request = req;
+    job.demos.reserve(demos.size());
+    job.demo_ids.reserve(demos.size());
+    bool all_labelled = !experts_.empty() && cfg_.evaluate_labels;
+    for (const Demo &d : demos) {
+        ml::Trajectory t;
+        t.id = d.id;
+        t.states.assign(d.states.begin(), d.states.end());
+        t.actions.assign(d.actions.begin(), d.actions.end());
+        job.demos.push_back(std::move(t));
+        job.demo_ids.push_back(d.id);
+        if (all_labelled) {
+            auto it = labels_.find(d.id);
+            if (it == labels_.end()) all_labelled = false;
+            else job.labels.push_back(it->second);
+        }
+    }
+    if (!all_labelled) job.labels.clear();
+    cancel_.store(false);
+    running_ = true;
+    running_req_ = req;
+    st_.request_id = req.request_id;
+    st_.method = req.method;
+    st_.iteration = 0;
+    st_.objective = 0;
+    st_.gradient_norm = 0;
+    st_.clusters = 0;
+    st_.progress = 0;
+    {
+        std::lock_guard<std::mutex> lock(mu_);
+        job_ = std::move(job);
+        progress_ = ml::Progress{};
+        progress_new_ = false;
+    }
+    cv_.notify_one();
+    if (cfg_.verbose)
+        std::fprintf(stderr, "memtirl-learner: request %lld: %s on %zu demonstrations\n",
+                     (long long)req.request_id, req.method.c_str(), demos.size());
+}
+
+void Daemon::publish_model(memtirl::learned_model_t &m)
+{
+    m.utime = wall_utime();
+    m.seq = model_seq_++;
+    std::vector<uint8_t> buf(size_t(m.getEncodedSize()));
+    m.encode(buf.data(), 0, int(buf.size()));
+    Status s = store_.append_model(buf.data(), buf.size(), m.model_id,
+                                   m.status == memtirl::learned_model_t::STATUS_OK);
+    if (!s) {
+        io_error_ = true;
+        note_error("store: model " + std::to_string(m.model_id) + " not stored: " + s.message());
+        std::fprintf(stderr, "memtirl-learner: %s\n", st_.last_error.c_str());
+    }
+    lcm_->publish("LEARNED_MODEL", buf.data(), unsigned(buf.size()));
+    ++st_.models_published;
+    st_.last_model_id = m.model_id;
+}
+
+void Daemon::finish(JobResult &&r)
+{
+    running_ = false;
+    memtirl::learned_model_t &m = r.model;
+    m.model_id = next_model_id_++;
+    if (r.nonfinite) reject(Reject::kNonfinite, "request " + std::to_string(r.request.request_id) +
+                                                    ": learning produced NaN or Inf");
+    publish_model(m);
+    const double ms = seconds_between(r.learning_ended, Clock::now()) * 1e3;
+    std::fprintf(stderr,
+                 "memtirl-learner: request %lld: model %lld (%s, %d behaviours, status %d) "
+                 "published %.3f ms after learning ended\n",
+                 (long long)r.request.request_id, (long long)m.model_id, m.method.c_str(),
+                 m.num_behaviours, int(m.status), ms);
+    if (m.status != memtirl::learned_model_t::STATUS_OK) note_error("request " + std::to_string(r.request.request_id) + ": " + m.error);
+    st_.progress = m.status == memtirl::learned_model_t::STATUS_OK ? 1.0 : st_.progress;
+}
+
+void Daemon::handle_worker_events(Clock::time_point now)
+{
+    drain_fd(wake_[0]);
+    std::optional<JobResult> done;
+    bool fresh = false;
+    {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (progress_new_) {
+            st_.iteration = progress_.iteration;
+            st_.objective = progress_.objective;
+            st_.gradient_norm = progress_.gradient_norm;
+            st_.clusters = progress_.clusters;
+            st_.progress = std::clamp(progress_.progress, 0.0, 1.0);
+            progress_new_ = false;
+            fresh = true;
+        }
+        if (result_) {
+            done = std::move(result_);
+            result_.reset();
+        }
+    }
+    if (done) {
+        finish(std::move(*done));
+        publish_status(now);
+        last_progress_status_ = now;
+        return;
+    }
+    if (fresh && cfg_.progress_hz > 0 && seconds_between(last_progress_status_, now) >= 1.0 / cfg_.progress_hz) {
+        publish_status(now);
+        last_progress_status_ = now;
+    }
+}
+
+void Daemon::worker_main()
+{
+    for (;;) {
+        Job job;
+        {
+            std::unique_lock<std::mutex> lock(mu_);
+            cv_.wait(lock, [&] { return quit_ || job_.has_value(); });
+            if (quit_) return;
+            job = std::move(*job_);
+            job_.reset();
+        }
+        JobResult r = run_job(job);
+        {
+            std::lock_guard<std::mutex> lock(mu_);
+            result_ = std::move(r);
+        }
+        const char c = 'r';
+        ssize_t ignored = write(wake_[1], &c, 1);
+        (void)ignored;
+    }
+}
+
+JobResult Daemon::run_job(Job &job)
+{
+    JobResult r;
+    r.request = job.request;
+    memtirl::learned_model_t &m = r.model;
+    m.request_id = job.request.request_id;
+    m.method = job.request.method;
+    m.status = memtirl::learned_model_t::STATUS_FAILED;
+    m.iterations = 0;
+    m.seconds = 0;
+    m.objective = 0;
+    m.has_ile = 0;
+    m.ile = 0;
+    m.ile_pct = 0;
+    m.num_behaviours = 0;
+    m.num_demos = 0;
+
+    auto method = ml::make_method(job.request.method);
+    const auto t0 = Clock::now();
+    if (!method) {
+        m.error = "unknown method " + job.request.method;
+        r.learning_ended = Clock::now();
+        return r;
+    }
+    ml::MethodOptions opt;
+    opt.seed = static_cast<uint64_t>(job.request.seed);
+    if (job.request.max_clusters > 0) opt.max_clusters = job.request.max_clusters;
+    opt.max_iterations = job.request.max_iterations;
+    auto progress = [this](const ml::Progress &p) {
+        {
+            std::lock_guard<std::mutex> lock(mu_);
+            progress_ = p;
+            progress_new_ = true;
+        }
+        const char c = 'p';
+        ssize_t ignored = write(wake_[1], &c, 1); // a full pipe already means "wake up"
+        (void)ignored;
+        return !cancel_.load();
+    };
+    auto res = method->learn(mdp_, job.demos, opt, progress);
+    r.learning_ended = Clock::now();
+    m.seconds = seconds_between(t0, r.learning_ended);
+    if (!res) {
+        m.status = res.status().code() == ml::ErrorCode::kCancelled
+                       ? memtirl::learned_model_t::STATUS_CANCELLED
+                       : memtirl::learned_model_t::STATUS_FAILED;
+        m.error = res.error();
+        return r;
+    }
+    auto model = ml::model_from_result(mdp_, *res, job.demo_ids);
+    if (!model) {
+        m.error = "converting the result: " + model.error();
+        return r;
+    }
+    const double seconds = m.seconds;
+    m = std::move(*model);
+    m.request_id = job.request.request_id;
+    m.method = job.request.method;
+    m.seconds = seconds;
+    bool finite = std::isfinite(m.objective);
+    for (const auto &b : m.behaviours)
+        for (double w : b.weights) finite = finite && std::isfinite(w);
+    if (!finite) {
+        r.nonfinite = true;
+        m.status = memtirl::learned_model_t::STATUS_FAILED;
+        m.error = "learning produced NaN or Inf";
+        return r;
+    }
+    m.has_ile = 0;
+    if (!job.labels.empty() && !experts_.empty()) {
+        std::vector<Eigen::VectorXd> truth, learned;
+        for (const auto &e : experts_) truth.push_back(e.theta);
+        for (const auto &b : res->behaviours) learned.push_back(b.theta);
+        auto ile = ml::mean_inverse_learning_error(mdp_, truth, job.labels, learned, res->assignment);
+        if (ile && std::isfinite(ile->ile)) {
+            m.has_ile = 1;
+            m.ile = ile->ile;
+            m.ile_pct = ile->ile_pct;
+        }
+    }
+    return r;
+}
+
+void Daemon::shutdown_worker()
+{
+    if (!worker_.joinable()) return;
+    cancel_.store(true);
+    {
+        std::lock_guard<std::mutex> lock(mu_);
+        quit_ = true;
+    }
+    cv_.notify_one();
+    worker_.join();
+}
+
+int Daemon::run()
+{
+    int rc = init();
+    if (rc != kExitOk) return rc;
+    const int lcm_fd = lcm_->getFileno();
+    const double period = 1.0 / std::max(cfg_.status_hz, 1e-3);
+    auto now = Clock::now();
+    publish_status(now);
+    auto next_status = now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
+    const bool serve = !store_.last_model().empty();
+    if (serve) {
+        // Serve the last model right away; its stored bytes are re-sent as they are.
+        lcm_->publish("LEARNED_MODEL", store_.last_model().data(), unsigned(store_.last_model().size()));
+        std::fprintf(stderr, "memtirl-learner: re-published model %lld from the store\n",
+                     (long long)store_.last_model_id());
+    }
+    auto next_republish = now + std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(cfg_.republish_s));
+    bool stop = false;
+    while (!stop) {
+        now = Clock::now();
+        auto until = next_status;
+        if (cfg_.republish_s > 0 && next_republish < until) until = next_republish;
+        int timeout_ms = 0;
+        if (until > now)
+            timeout_ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count()) + 1;
+        struct pollfd fds[3] = {{lcm_fd, POLLIN, 0}, {wake_[0], POLLIN, 0}, {sig_[0], POLLIN, 0}};
+        int n = poll(fds, 3, timeout_ms);
+        if (n < 0 && errno != EINTR) {
+            std::fprintf(stderr, "memtirl-learner: poll: %s\n", std::strerror(errno));
+            break;
+        }
+        if (n > 0 && (fds[2].revents & POLLIN)) stop = true;
+        if (n > 0 && (fds[0].revents & POLLIN)) {
+            // Group commit: take every message that is ready (bounded), then one fdatasync.
+            size_t handled = 0;
+            while (handled < cfg_.max_batch) {
+                if (lcm_->handleTimeout(0) <= 0) break;
+                ++handled;
+            }
+            commit_batch();
+        }
+        now = Clock::now();
+        if (n > 0 && (fds[1].revents & POLLIN)) handle_worker_events(now);
+        if (!stop) maybe_dispatch();
+        if (now >= next_status) {
+            publish_status(now);
+            log_rejections(now, false);
+            next_status += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
+            if (next_status < now) next_status = now; // after a stall, do not burst
+        }
+        if (cfg_.republish_s > 0 && now >= next_republish) {
+            if (!store_.last_model().empty())
+                lcm_->publish("LEARNED_MODEL", store_.last_model().data(), unsigned(store_.last_model().size()));
+            next_republish = now + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(cfg_.republish_s));
+        }
+    }
+    commit_batch();
+    shutdown_worker();
+    log_rejections(Clock::now(), true);
+    std::fprintf(stderr, "memtirl-learner: exiting (%lld demonstrations accepted, %zu held)\n",
+                 (long long)st_.demonstrations_accepted, store_.demos().size());
+    return kExitOk;
+}
+
+} // namespace
+
+int run_daemon(const DaemonConfig &config)
+{
+    Daemon d(config);
+    return d.run();
+}
+
+} // namespace memtirl::daemon

@@ -1,0 +1,417 @@
+#include "memtirl/daemon/store.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <exception>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "memtirl/daemon/validate.hpp"
+#include "memtirl/learned_model_t.hpp"
+
+namespace memtirl::daemon {
+
+namespace {
+
+struct CrcTable {
+    uint32_t t[256];
+    CrcTable()
+    {
+        for (uint32_t i = 0; i < 256; ++i) {
+            uint32_t c = i;
+            for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+            t[i] = c;
+        }
+    }
+};
+const CrcTable kCrc;
+
+void put32(uint8_t *p, uint32_t v)
+{
+    p[0] = uint8_t(v);
+    p[1] = uint8_t(v >> 8);
+    p[2] = uint8_t(v >> 16);
+    p[3] = uint8_t(v >> 24);
+}
+uint32_t get32(const uint8_t *p)
+{
+    return uint32_t(p[0]) | (uint32_t(p[1]) << 8) | (uint32_t(p[2]) << 16) | (uint32_t(p[3]) << 24);
+}
+
+Status io_error(const std::string &what, const std::string &path)
+{
+    return Status::error(memtirl::learner::ErrorCode::kIo,
+                         what + " " + path + ": " + std::strerror(errno));
+}
+
+uint32_t record_crc(uint32_t type, uint32_t len, const uint8_t *payload)
+{
+    uint8_t head[8];
+    put32(head, type);
+    put32(head + 4, len);
+    uint32_t c = crc32(0, head, sizeof head);
+    return crc32(c, payload, len);
+}
+
+Status write_all(int fd, const uint8_t *p, size_t n, const std::string &path)
+{
+    while (n > 0) {
+        ssize_t w = ::write(fd, p, n);
+        if (w < 0) {
+            if (errno == EINTR) continue;
+            return io_error("write", path);
+        }
+        p += w;
+        n -= size_t(w);
+    }
+    return Status::ok();
+}
+
+Status read_all(int fd, std::vector<uint8_t> &out, const std::string &path)
+{
+    struct stat st;
+    if (fstat(fd, &st) != 0) return io_error("fstat", path);
+    out.resize(size_t(st.st_size));
+    size_t got = 0;
+    while (got < out.size()) {
+        ssize_t r = ::pread(fd, out.data() + got, out.size() - got, off_t(got));
+        if (r < 0) {
+            if (errno == EINTR) continue;
+            return io_error("read", path);
+        }
+        if (r == 0) break;
+        got += size_t(r);
+    }
+    out.resize(got);
+    return Status::ok();
+}
+
+} // namespace
+
+uint32_t crc32(uint32_t crc, const void *data, size_t n)
+{
+    const auto *p = static_cast<const uint8_t *>(data);
+    uint32_t c = crc ^ 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; ++i) c = kCrc.t[(c ^ p[i]) & 0xFFu] ^ (c >> 8);
+    return c ^ 0xFFFFFFFFu;
+}
+
+RecordLog::~RecordLog() { close(); }
+
+RecordLog::RecordLog(RecordLog &&o) noexcept
+    : fd_(o.fd_), path_(std::move(o.path_)), size_(o.size_), staged_(std::move(o.staged_)),
+      staged_count_(o.staged_count_)
+{
+    o.fd_ = -1;
+    o.staged_count_ = 0;
+}
+
+RecordLog &RecordLog::operator=(RecordLog &&o) noexcept
+{
+    if (this != &o) {
+        close();
+        fd_ = o.fd_;
+        path_ = std::move(o.path_);
+        size_ = o.size_;
+        staged_ = std::move(o.staged_);
+        staged_count_ = o.staged_count_;
+        o.fd_ = -1;
+        o.staged_count_ = 0;
+    }
+    return *this;
+}
+
+void RecordLog::close()
+{
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    staged_.clear();
+    staged_count_ = 0;
+}
+
+Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport *report)
+{
+    close();
+    LoadReport rep;
+    int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) return io_error("open", path);
+    std::vector<uint8_t> bytes;
+    Status st = read_all(fd, bytes, path);
+    if (!st) {
+        ::close(fd);
+        return st;
+    }
+    size_t valid = 0;
+    if (bytes.size() < sizeof kStoreMagic) {
+        // A crash while creating the file can leave a partial magic; only
+        // accept that if what is there is a prefix of the magic.
+        if (!bytes.empty() && std::memcmp(bytes.data(), kStoreMagic, bytes.size()) != 0) {
+            ::close(fd);
+            errno = EINVAL;
+            return Status::error(memtirl::learner::ErrorCode::kIo,
+                                 path + " is not a memtirl store (bad magic)");
+        }
+        if (ftruncate(fd, 0) != 0) {
+            st = io_error("ftruncate", path);
+            ::close(fd);
+            return st;
+        }
+        st = write_all(fd, reinterpret_cast<const uint8_t *>(kStoreMagic), sizeof kStoreMagic, path);
+        if (!st || fdatasync(fd) != 0) {
+            if (st) st = io_error("fdatasync", path);
+            ::close(fd);
+            return st;
+        }
+        // The new file's directory entry must be durable too.
+        std::string dir = path.substr(0, path.find_last_of('/') == std::string::npos
+                                             ? 0 : path.find_last_of('/'));
+        int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        if (dfd >= 0) {
+            fsync(dfd);
+            ::close(dfd);
+        }
+        valid = sizeof kStoreMagic;
+        bytes.assign(kStoreMagic, kStoreMagic + sizeof kStoreMagic);
+    } else if (std::memcmp(bytes.data(), kStoreMagic, sizeof kStoreMagic) != 0) {
+        ::close(fd);
+        return Status::error(memtirl::learner::ErrorCode::kIo,
+                             path + " is not a memtirl store (bad magic)");
+    } else {
+        valid = sizeof kStoreMagic;
+    }
+
+    size_t pos = valid;
+    while (pos < bytes.size()) {
+        const size_t left = bytes.size() - pos;
+        char why[160];
+        if (left < kRecordHeaderBytes) {
+            std::snprintf(why, sizeof why, "torn record header at offset %zu (%zu bytes)", pos, left);
+            rep.problem = why;
+            break;
+        }
+        const uint8_t *h = bytes.data() + pos;
+        const uint32_t magic = get32(h), type = get32(h + 4), len = get32(h + 8), crc = get32(h + 12);
+        if (magic != kRecordMagic) {
+            std::snprintf(why, sizeof why, "bad record magic at offset %zu", pos);
+            rep.problem = why;
+            break;
+        }
+        if (len > kMaxRecordPayload) {
+            std::snprintf(why, sizeof why, "record length %u at offset %zu exceeds %u", len, pos,
+                          kMaxRecordPayload);
+            rep.problem = why;
+            break;
+        }
+        if (left - kRecordHeaderBytes < len) {
+            std::snprintf(why, sizeof why, "torn record at offset %zu: %zu of %u payload bytes",
+                          pos, left - kRecordHeaderBytes, len);
+            rep.problem = why;
+            break;
+        }
+        const uint8_t *payload = h + kRecordHeaderBytes;
+        if (record_crc(type, len, payload) != crc) {
+            std::snprintf(why, sizeof why, "CRC mismatch in record at offset %zu", pos);
+            rep.problem = why;
+            break;
+        }
+        if (!visit(type, payload, len)) {
+            std::snprintf(why, sizeof why,
+                          "record at offset %zu (type %u) has a valid CRC but unusable content", pos,
+                          type);
+            rep.problem = why;
+            break;
+        }
+        ++rep.records;
+        pos += kRecordHeaderBytes + len;
+        valid = pos;
+    }
+
+    if (valid < bytes.size()) {
+        rep.truncated = true;
+        rep.cut_bytes = bytes.size() - valid;
+        // Keep the cut bytes for a human; failing to save them must not stop the repair.
+        char suffix[48];
+        std::snprintf(suffix, sizeof suffix, ".corrupt-%lld", static_cast<long long>(time(nullptr)));
+        std::string saved = path + suffix;
+        int sfd = ::open(saved.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (sfd >= 0) {
+            if (write_all(sfd, bytes.data() + valid, bytes.size() - valid, saved) && fsync(sfd) == 0)
+                rep.saved_tail = saved;
+            ::close(sfd);
+        }
+        if (ftruncate(fd, off_t(valid)) != 0 || fsync(fd) != 0) {
+            st = io_error("truncating the corrupt tail of", path);
+            ::close(fd);
+            return st;
+        }
+    }
+    if (lseek(fd, off_t(valid), SEEK_SET) < 0) {
+        st = io_error("lseek", path);
+        ::close(fd);
+        return st;
+    }
+    fd_ = fd;
+    path_ = path;
+    size_ = valid;
+    rep.valid_bytes = valid;
+    if (report) *report = rep;
+    return Status::ok();
+}
+
+Status RecordLog::stage(uint32_t type, const uint8_t *payload, size_t len)
+{
+    if (fd_ < 0) return Status::error(memtirl::learner::ErrorCode::kInternal, "store not open");
+    if (len > kMaxRecordPayload)
+        return Status::invalid("record of " + std::to_string(len) + " bytes exceeds the maximum");
+    uint8_t h[kRecordHeaderBytes];
+    put32(h, kRecordMagic);
+    put32(h + 4, type);
+    put32(h + 8, uint32_t(len));
+    put32(h + 12, record_crc(type, uint32_t(len), payload));
+    staged_.insert(staged_.end(), h, h + sizeof h);
+    staged_.insert(staged_.end(), payload, payload + len);
+    ++staged_count_;
+    return Status::ok();
+}
+
+void RecordLog::discard_staged()
+{
+    staged_.clear();
+    staged_count_ = 0;
+}
+
+Status RecordLog::commit()
+{
+    if (staged_count_ == 0) return Status::ok();
+    if (fd_ < 0) return Status::error(memtirl::learner::ErrorCode::kInternal, "store not open");
+    Status st = write_all(fd_, staged_.data(), staged_.size(), path_);
+    if (st && fdatasync(fd_) != 0) st = io_error("fdatasync", path_);
+    if (!st) {
+        // Cut back so the log never holds records the caller thinks failed.
+        if (ftruncate(fd_, off_t(size_)) == 0) fdatasync(fd_);
+        lseek(fd_, off_t(size_), SEEK_SET);
+        discard_staged();
+        return st;
+    }
+    size_ += staged_.size();
+    discard_staged();
+    // Group commits of a busy daemon reuse the buffer; only a rare huge batch frees it.
+    if (staged_.capacity() > (8u << 20)) std::vector<uint8_t>().swap(staged_);
+    return Status::ok();
+}
+
+Status DemoStore::open(const std::string &dir, size_t max_demos, OpenReport *report)
+{
+    log_.close();
+    max_demos_ = max_demos;
+    demos_.clear();
+    ids_.clear();
+    pending_.clear();
+    pending_ids_.clear();
+    last_model_.clear();
+    last_model_id_ = 0;
+    if (dir.empty()) {
+        if (report) *report = OpenReport{};
+        return Status::ok();
+    }
+    if (mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) return io_error("mkdir", dir);
+    struct stat st;
+    if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+        errno = ENOTDIR;
+        return io_error("store directory", dir);
+    }
+    OpenReport rep;
+    auto visit = [&](uint32_t type, const uint8_t *p, uint32_t len) -> bool {
+        if (type == kRecordDemonstration) {
+            Demo d;
+            if (parse_demonstration(p, len, &d, nullptr) != Reject::kNone) return false;
+            if (ids_.count(d.id)) {
+                ++rep.duplicates;
+                return true;
+            }
+            if (demos_.size() >= max_demos_) {
+                ++rep.over_capacity;
+                return true;
+            }
+            ids_.insert(d.id);
+            demos_.push_back(std::move(d));
+            return true;
+        }
+        if (type == kRecordModel) {
+            memtirl::learned_model_t m;
+            int used = -1;
+            try {
+                used = m.decode(p, 0, int(len));
+            } catch (const std::exception &) {
+                used = -1;
+            }
+            if (used < 0 || uint32_t(used) != len) return false;
+            // Failed and cancelled runs are stored too (their ids must not be
+            // reused) but only a successful model is served after a restart.
+            if (m.status == memtirl::learned_model_t::STATUS_OK) last_model_.assign(p, p + len);
+            if (m.model_id > last_model_id_) last_model_id_ = m.model_id;
+            ++rep.models;
+            return true;
+        }
+        return false; // an unknown type means a newer or broken writer: stop here
+    };
+    Status s = log_.open(dir + "/store.log", visit, &rep.log);
+    if (!s) return s;
+    rep.demos = demos_.size();
+    if (report) *report = rep;
+    return Status::ok();
+}
+
+StageResult DemoStore::stage(Demo demo, const uint8_t *encoded, size_t len)
+{
+    if (ids_.count(demo.id) || pending_ids_.count(demo.id)) return StageResult::kDuplicate;
+    if (demos_.size() + pending_.size() >= max_demos_) return StageResult::kFull;
+    if (log_.is_open() && !log_.stage(kRecordDemonstration, encoded, len)) return StageResult::kError;
+    pending_ids_.insert(demo.id);
+    pending_.push_back(std::move(demo));
+    return StageResult::kStaged;
+}
+
+Expected<size_t> DemoStore::commit()
+{
+    const size_t n = pending_.size();
+    if (n == 0) return size_t(0);
+    Status s = log_.is_open() ? log_.commit() : Status::ok();
+    if (!s) {
+        pending_.clear();
+        pending_ids_.clear();
+        return s;
+    }
+    for (auto &d : pending_) {
+        ids_.insert(d.id);
+        demos_.push_back(std::move(d));
+    }
+    pending_.clear();
+    pending_ids_.clear();
+    return n;
+}
+
+Status DemoStore::append_model(const uint8_t *encoded, size_t len, int64_t model_id, bool ok)
+{
+    // A model must not be committed together with unsynced demonstrations
+    // whose acceptance is still pending: flush those first.
+    if (!pending_.empty()) {
+        auto c = commit();
+        if (!c) return c.status();
+    }
+    if (log_.is_open()) {
+        Status s = log_.stage(kRecordModel, encoded, len);
+        if (!s) return s;
+        s = log_.commit();
+        if (!s) return s;
+    }
+    if (ok) last_model_.assign(encoded, encoded + len);
+    if (model_id > last_model_id_) last_model_id_ = model_id;
+    return Status::ok();
+}
+
+} // namespace memtirl::daemon

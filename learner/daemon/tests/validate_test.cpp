@@ -1,0 +1,197 @@
+#include <gtest/gtest.h>
+
+#include "memtirl/daemon/validate.hpp"
+#include "memtirl/learn_request_t.hpp"
+#include "test_util.hpp"
+
+using namespace memtirl::daemon;
+using memtirl::daemon::test::encode;
+using memtirl::daemon::test::random_demo;
+
+namespace {
+
+Reject check(const memtirl::demonstration_t &m, Demo *out = nullptr)
+{
+    auto buf = encode(m);
+    std::string why;
+    return parse_demonstration(buf.data(), buf.size(), out, &why);
+}
+
+} // namespace
+
+TEST(Validate, AcceptsAValidDemonstrationAndCopiesIt)
+{
+    auto m = random_demo(42, 50, 7);
+    Demo d;
+    ASSERT_EQ(check(m, &d), Reject::kNone);
+    EXPECT_EQ(d.id, 42);
+    ASSERT_EQ(d.actions.size(), 50u);
+    ASSERT_EQ(d.states.size(), 51u);
+    for (int t = 0; t < 50; ++t) EXPECT_EQ(d.actions[size_t(t)], m.actions[size_t(t)]);
+    for (int t = 0; t <= 50; ++t) EXPECT_EQ(d.states[size_t(t)], m.states[size_t(t)]);
+}
+
+TEST(Validate, LongestValidDemonstrationFitsTheSizeLimit)
+{
+    auto m = random_demo(1, memtirl::demonstration_t::MAX_STEPS, 3);
+    auto buf = encode(m);
+    EXPECT_EQ(buf.size(), max_demonstration_bytes());
+    EXPECT_EQ(check(m), Reject::kNone);
+}
+
+TEST(Validate, RejectsEachKindOfBadDemonstration)
+{
+    auto base = random_demo(5, 20, 11);
+
+    auto m = base;
+    m.mdp_num_states = 125;
+    EXPECT_EQ(check(m), Reject::kRange);
+
+    m = base;
+    m.states[3] = OM_NUM_STATES;
+    EXPECT_EQ(check(m), Reject::kRange);
+
+    m = base;
+    m.states[0] = -1;
+    EXPECT_EQ(check(m), Reject::kRange);
+
+    m = base;
+    m.actions[4] = OM_NUM_ACTIONS;
+    EXPECT_EQ(check(m), Reject::kRange);
+
+    // From the single start (onion on the conveyor, no list) PlaceInBin is inadmissible.
+    m = base;
+    m.actions[0] = OM_ACT_PLACE_IN_BIN;
+    EXPECT_EQ(check(m), Reject::kInadmissible);
+
+    // An admissible action with a next state it cannot reach.
+    m = base;
+    ASSERT_EQ(m.states[0], om_start_state());
+    m.actions[0] = OM_ACT_PICK;
+    int unreachable = -1;
+    for (int s = 0; s < OM_NUM_STATES && unreachable < 0; ++s)
+        if (om_transition_prob(m.states[0], OM_ACT_PICK, s) == 0.0) unreachable = s;
+    ASSERT_GE(unreachable, 0);
+    m.states[1] = int16_t(unreachable);
+    EXPECT_EQ(check(m), Reject::kInadmissible);
+
+    m = base;
+    m.num_states = m.num_actions; // inconsistent lengths
+    m.states.pop_back();
+    EXPECT_EQ(check(m), Reject::kLength);
+
+    m = base;
+    m.num_actions = 0;
+    m.actions.clear();
+    m.num_states = 1;
+    m.states.resize(1);
+    EXPECT_EQ(check(m), Reject::kLength);
+}
+
+TEST(Validate, RejectsOversizeAndUndecodableBuffers)
+{
+    auto m = random_demo(9, memtirl::demonstration_t::MAX_STEPS + 1, 1);
+    EXPECT_EQ(check(m), Reject::kSize);
+
+    auto buf = encode(random_demo(9, 10, 1));
+    std::string why;
+    // Truncated by one byte, by half, and to nothing.
+    EXPECT_EQ(parse_demonstration(buf.data(), buf.size() - 1, nullptr, &why), Reject::kDecode);
+    EXPECT_EQ(parse_demonstration(buf.data(), buf.size() / 2, nullptr, &why), Reject::kDecode);
+    EXPECT_EQ(parse_demonstration(buf.data(), 0, nullptr, &why), Reject::kDecode);
+    // Trailing garbage.
+    auto longer = buf;
+    longer.push_back(0);
+    EXPECT_EQ(parse_demonstration(longer.data(), longer.size(), nullptr, &why), Reject::kDecode);
+    // Wrong fingerprint.
+    auto wrong = buf;
+    wrong[0] ^= 0xFF;
+    EXPECT_EQ(parse_demonstration(wrong.data(), wrong.size(), nullptr, &why), Reject::kDecode);
+    EXPECT_FALSE(why.empty());
+    // A hostile length field must not make the parser read or allocate past the buffer.
+    auto hostile = buf;
+    hostile[36] = 0x7F;
+    EXPECT_EQ(parse_demonstration(hostile.data(), hostile.size(), nullptr, &why), Reject::kLength);
+}
+
+TEST(Validate, RandomBytesNeverPass)
+{
+    om_rng_t rng;
+    om_rng_seed(&rng, 99);
+    std::vector<uint8_t> buf;
+    for (int i = 0; i < 2000; ++i) {
+        buf.resize(om_rng_below(&rng, 4000));
+        for (auto &b : buf) b = uint8_t(om_rng_next(&rng));
+        std::string why;
+        EXPECT_NE(parse_demonstration(buf.data(), buf.size(), nullptr, &why), Reject::kNone);
+    }
+}
+
+namespace {
+std::vector<uint8_t> encode_request(const memtirl::learn_request_t &r)
+{
+    std::vector<uint8_t> buf(size_t(r.getEncodedSize()));
+    r.encode(buf.data(), 0, int(buf.size()));
+    return buf;
+}
+memtirl::learn_request_t good_request()
+{
+    memtirl::learn_request_t r;
+    r.utime = 1;
+    r.seq = 1;
+    r.request_id = 77;
+    r.method = "memtirl";
+    r.if_busy = memtirl::learn_request_t::IF_BUSY_QUEUE;
+    r.seed = 3;
+    r.max_clusters = 6;
+    r.max_iterations = 0;
+    return r;
+}
+Reject check_request(const memtirl::learn_request_t &r, Request *out = nullptr)
+{
+    auto buf = encode_request(r);
+    std::string why;
+    return parse_request(buf.data(), buf.size(), out, &why);
+}
+} // namespace
+
+TEST(Validate, Requests)
+{
+    Request q;
+    ASSERT_EQ(check_request(good_request(), &q), Reject::kNone);
+    EXPECT_EQ(q.request_id, 77);
+    EXPECT_EQ(q.method, "memtirl");
+    EXPECT_EQ(q.max_clusters, 6);
+
+    auto r = good_request();
+    r.method = "";
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r.method = "mem tirl";
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r = good_request();
+    r.if_busy = 5;
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r = good_request();
+    r.max_clusters = -1;
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r.max_clusters = 17;
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r = good_request();
+    r.max_iterations = -3;
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r = good_request();
+    r.method = std::string(600, 'a');
+    EXPECT_EQ(check_request(r), Reject::kSize);
+
+    auto buf = encode_request(good_request());
+    std::string why;
+    EXPECT_EQ(parse_request(buf.data(), buf.size() - 2, nullptr, &why), Reject::kDecode);
+    // A negative string length must be caught, not crash.
+    auto bad = buf;
+    // fingerprint 8 + utime 8 + seq 8 + request_id 8 = 32: the string length.
+    bad[32] = 0xFF;
+    bad[33] = 0xFF;
+    bad[34] = 0xFF;
+    bad[35] = 0xF0;
+    EXPECT_EQ(parse_request(bad.data(), bad.size(), nullptr, &why), Reject::kDecode);
+}
