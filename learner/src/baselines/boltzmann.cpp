@@ -1,0 +1,259 @@
+#include "memtirl/learner/baselines/boltzmann.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/SparseCore>
+#include <Eigen/UmfPackSupport>
+
+namespace memtirl::learner::baselines {
+namespace {
+
+using ColMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+// Policy iteration converges in a handful of steps on this model; the cap
+// only guards against a pathological input.
+constexpr int kMaxPolicyIterations = 500;
+
+// Builds I - gamma * (policy-weighted P) over states. weight[r] is the
+// probability of row r in its state (0 for rows the policy never takes).
+ColMatrix evaluation_matrix(const TabularMdp &mdp, const Eigen::VectorXd &weight) {
+    const double gamma = mdp.discount;
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(static_cast<size_t>(mdp.num_states + mdp.num_nonzeros()));
+    for (int s = 0; s < mdp.num_states; ++s) {
+        trip.emplace_back(s, s, 1.0);
+        for (int r = mdp.state_row_begin[s]; r < mdp.state_row_begin[s + 1]; ++r) {
+            const double w = weight[r];
+            if (w == 0.0) continue;
+            for (SparseRowMatrix::InnerIterator it(mdp.P, r); it; ++it)
+                trip.emplace_back(s, it.col(), -gamma * w * it.value());
+        }
+    }
+    ColMatrix m(mdp.num_states, mdp.num_states);
+    m.setFromTriplets(trip.begin(), trip.end());
+    m.makeCompressed();
+    return m;
+}
+
+// sum over the rows of each state of weight[r] * x.row(r).
+Eigen::MatrixXd state_sum(const TabularMdp &mdp, const Eigen::VectorXd &weight,
+                          const Eigen::MatrixXd &x) {
+    Eigen::MatrixXd out = Eigen::MatrixXd::Zero(mdp.num_states, x.cols());
+    for (int s = 0; s < mdp.num_states; ++s)
+        for (int r = mdp.state_row_begin[s]; r < mdp.state_row_begin[s + 1]; ++r)
+            if (weight[r] != 0.0) out.row(s) += weight[r] * x.row(r);
+    return out;
+}
+
+// log pi = beta q - log sum exp over each state's rows; also the greedy row.
+void boltzmann_policy(const TabularMdp &mdp, const Eigen::VectorXd &q, double beta,
+                      Eigen::VectorXd &log_pi, Eigen::VectorXd *soft_v) {
+    log_pi.resize(mdp.num_rows());
+    for (int s = 0; s < mdp.num_states; ++s) {
+        const int b = mdp.state_row_begin[s], e = mdp.state_row_begin[s + 1];
+        if (b == e) {
+            if (soft_v) (*soft_v)[s] = 0.0;
+            continue;
+        }
+        const double m = q.segment(b, e - b).maxCoeff();
+        double sum = 0.0;
+        for (int r = b; r < e; ++r) sum += std::exp(beta * (q[r] - m));
+        const double lse = beta * m + std::log(sum);
+        for (int r = b; r < e; ++r) log_pi[r] = beta * q[r] - lse;
+        if (soft_v) (*soft_v)[s] = lse / beta;
+    }
+}
+
+// Greedy rows of q; keeps the previous choice unless another row is better by
+// more than a relative 1e-12, so policy iteration cannot cycle on ties.
+bool improve_greedy(const TabularMdp &mdp, const Eigen::VectorXd &q, std::vector<int> &greedy) {
+    bool changed = false;
+    for (int s = 0; s < mdp.num_states; ++s) {
+        const int b = mdp.state_row_begin[s], e = mdp.state_row_begin[s + 1];
+        if (b == e) {
+            greedy[s] = -1;
+            continue;
+        }
+        int best = greedy[s] >= b && greedy[s] < e ? greedy[s] : b;
+        for (int r = b; r < e; ++r) {
+            const double tol = 1e-12 * std::max(1.0, std::abs(q[best]));
+            if (q[r] > q[best] + tol) best = r;
+        }
+        if (best != greedy[s]) {
+            greedy[s] = best;
+            changed = true;
+        }
+    }
+    return changed;
+}
+
+} // namespace
+
+Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, double beta,
+                       Backup backup, bool gradient, BoltzmannSolution &out) {
+    if (Status st = check_theta(mdp, theta); !st) return st;
+    if (!(beta > 0.0) || !std::isfinite(beta))
+        return Status::invalid("beta must be positive and finite, got " + std::to_string(beta));
+    if (!(mdp.discount > 0.0 && mdp.discount < 1.0))
+        return Status::invalid("the Boltzmann solvers need a discount in (0, 1), got " +
+                               std::to_string(mdp.discount));
+    const int S = mdp.num_states, rows = mdp.num_rows();
+    const double gamma = mdp.discount;
+    const Eigen::VectorXd R = mdp.expected_phi * theta;
+
+    const bool warm = out.q.size() == rows && out.log_pi.size() == rows &&
+                      static_cast<int>(out.greedy.size()) == S;
+    Eigen::VectorXd weight(rows);
+    if (backup == Backup::kSoft) {
+        if (warm) {
+            weight = out.log_pi.array().exp();
+        } else {
+            for (int s = 0; s < S; ++s) {
+                const int b = mdp.state_row_begin[s], e = mdp.state_row_begin[s + 1];
+                for (int r = b; r < e; ++r) weight[r] = 1.0 / (e - b);
+            }
+        }
+    } else {
+        if (!warm) out.greedy.assign(static_cast<size_t>(S), -1);
+        if (!warm) improve_greedy(mdp, R, out.greedy); // myopic start
+        weight.setZero();
+        for (int s = 0; s < S; ++s)
+            if (out.greedy[s] >= 0) weight[out.greedy[s]] = 1.0;
+    }
+    if (static_cast<int>(out.greedy.size()) != S) out.greedy.assign(static_cast<size_t>(S), -1);
+
+    Eigen::UmfPackLU<ColMatrix> lu;
+    Eigen::VectorXd v(S), q(rows), log_pi(rows), soft_v(S);
+    bool converged = false;
+    int it = 0;
+    for (; it < kMaxPolicyIterations && !converged; ++it) {
+        const ColMatrix m = evaluation_matrix(mdp, weight);
+        lu.compute(m);
+        if (lu.info() != Eigen::Success)
+            return Status::error(ErrorCode::kNumerical, "policy evaluation: sparse LU failed");
+        Eigen::VectorXd b = state_sum(mdp, weight, R);
+        if (backup == Backup::kSoft) {
+            // Entropy bonus of the evaluated stochastic policy, in reward units.
+            for (int s = 0; s < S; ++s)
+                for (int r = mdp.state_row_begin[s]; r < mdp.state_row_begin[s + 1]; ++r)
+                    if (weight[r] > 0.0) b[s] -= weight[r] * std::log(weight[r]) / beta;
+        }
+        v = lu.solve(b);
+        if (!v.allFinite())
+            return Status::error(ErrorCode::kNumerical, "policy evaluation gave non-finite values");
+        q = R + gamma * (mdp.P * v);
+        if (backup == Backup::kSoft) {
+            boltzmann_policy(mdp, q, beta, log_pi, &soft_v);
+            const double residual = (soft_v - v).lpNorm<Eigen::Infinity>();
+            converged = residual <= 1e-11 * std::max(1.0, v.lpNorm<Eigen::Infinity>());
+            weight = log_pi.array().exp();
+        } else {
+            converged = !improve_greedy(mdp, q, out.greedy);
+            if (!converged) {
+                weight.setZero();
+                for (int s = 0; s < S; ++s)
+                    if (out.greedy[s] >= 0) weight[out.greedy[s]] = 1.0;
+            }
+        }
+    }
+    if (!converged)
+        return Status::error(ErrorCode::kNumerical,
+                             "policy iteration did not converge in " +
+                                 std::to_string(kMaxPolicyIterations) + " steps");
+    if (backup == Backup::kSoft) {
+        improve_greedy(mdp, q, out.greedy);
+        // One more evaluation with the final policy makes v, q and the
+        // derivative system consistent to machine precision.
+        const ColMatrix m = evaluation_matrix(mdp, weight);
+        lu.compute(m);
+        if (lu.info() != Eigen::Success)
+            return Status::error(ErrorCode::kNumerical, "policy evaluation: sparse LU failed");
+        Eigen::VectorXd b = state_sum(mdp, weight, R);
+        for (int s = 0; s < S; ++s)
+            for (int r = mdp.state_row_begin[s]; r < mdp.state_row_begin[s + 1]; ++r)
+                if (weight[r] > 0.0) b[s] -= weight[r] * std::log(weight[r]) / beta;
+        v = lu.solve(b);
+        q = R + gamma * (mdp.P * v);
+    }
+    boltzmann_policy(mdp, q, beta, log_pi, nullptr);
+    out.q = q;
+    out.v = v;
+    out.log_pi = log_pi;
+    out.iterations = it;
+    if (!gradient) {
+        out.dq.resize(0, 0);
+        out.dlog_pi.resize(0, 0);
+        return Status::ok();
+    }
+    // lu still holds the factorisation of the policy that defines dV (the
+    // Boltzmann policy for kSoft, the greedy one for kOptimal).
+    const Eigen::MatrixXd rhs = state_sum(mdp, weight, mdp.expected_phi);
+    const Eigen::MatrixXd dv = lu.solve(rhs);
+    if (!dv.allFinite())
+        return Status::error(ErrorCode::kNumerical, "derivative solve gave non-finite values");
+    out.dq = mdp.expected_phi + gamma * (mdp.P * dv);
+    const Eigen::VectorXd pi = log_pi.array().exp();
+    const Eigen::MatrixXd mean_dq = state_sum(mdp, pi, out.dq);
+    out.dlog_pi.resize(rows, mdp.num_features);
+    for (int r = 0; r < rows; ++r)
+        out.dlog_pi.row(r) = beta * (out.dq.row(r) - mean_dq.row(mdp.row_state[r]));
+    return Status::ok();
+}
+
+Expected<Eigen::MatrixXd> row_counts(const TabularMdp &mdp, const std::vector<Trajectory> &demos) {
+    if (Status st = validate_trajectories(mdp, demos); !st) return st;
+    Eigen::MatrixXd counts = Eigen::MatrixXd::Zero(static_cast<int>(demos.size()), mdp.num_rows());
+    for (size_t i = 0; i < demos.size(); ++i) {
+        const Trajectory &y = demos[i];
+        for (int t = 0; t < y.steps(); ++t) {
+            const int r = mdp.row_of(y.states[static_cast<size_t>(t)], y.actions[static_cast<size_t>(t)]);
+            if (r < 0) return Status::invalid("demonstration " + std::to_string(i) + " step " +
+                                              std::to_string(t) + ": inadmissible action");
+            counts(static_cast<int>(i), r) += 1.0;
+        }
+    }
+    return counts;
+}
+
+Eigen::VectorXd demo_log_likelihoods(const Eigen::MatrixXd &counts, const BoltzmannSolution &sol) {
+    return counts * sol.log_pi;
+}
+
+Random::Random(uint64_t seed) { om_rng_seed(&rng_, seed); }
+
+double Random::uniform() { return om_rng_uniform(&rng_); }
+
+double Random::normal() {
+    if (have_spare_) {
+        have_spare_ = false;
+        return spare_;
+    }
+    double u1 = 0.0;
+    do {
+        u1 = uniform();
+    } while (u1 <= 0.0);
+    const double u2 = uniform();
+    const double rad = std::sqrt(-2.0 * std::log(u1));
+    const double ang = 2.0 * M_PI * u2;
+    spare_ = rad * std::sin(ang);
+    have_spare_ = true;
+    return rad * std::cos(ang);
+}
+
+int Random::below(int n) { return static_cast<int>(om_rng_below(&rng_, static_cast<uint32_t>(n))); }
+
+int Random::categorical(const Eigen::VectorXd &w) {
+    return om_rng_categorical(&rng_, w.data(), static_cast<int>(w.size()));
+}
+
+double log_sum_exp(const Eigen::VectorXd &x) {
+    if (x.size() == 0) return -std::numeric_limits<double>::infinity();
+    const double m = x.maxCoeff();
+    if (!std::isfinite(m)) return m;
+    return m + std::log((x.array() - m).exp().sum());
+}
+
+} // namespace memtirl::learner::baselines
