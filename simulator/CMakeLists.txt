@@ -1,0 +1,26 @@
+# memtirl-sim: the ODE workcell simulator (C, with the OctoMap wrapper in C++).
+add_library(memtirl_sim STATIC
+  src/sim.c
+  src/octomap_c.cpp)
+target_include_directories(memtirl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(memtirl_sim
+  PUBLIC memtirl_lcmtypes_c memtirl_domain
+  PRIVATE PkgConfig::ODE memtirl_octomap m)
+
+add_executable(memtirl-sim src/main.c)
+target_link_libraries(memtirl-sim PRIVATE memtirl_sim PkgConfig::LCM)
+
+# In-process calibration driver: scripts the two expert behaviours directly.
+add_executable(memtirl-sim-calibrate src/calibrate.c)
+target_link_libraries(memtirl-sim-calibrate PRIVATE memtirl_sim m)
+
+if(MEMTIRL_BUILD_BENCHMARKS)
+  add_executable(memtirl-sim-bench src/bench.c)
+  target_link_libraries(memtirl-sim-bench PRIVATE memtirl_sim m)
+endif()
+
+if(MEMTIRL_BUILD_TESTS)
+  add_executable(sim_tests tests/sim_test.cpp)
+  target_link_libraries(sim_tests PRIVATE memtirl_sim PkgConfig::ODE GTest::gtest_main)
+  gtest_discover_tests(sim_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endif()

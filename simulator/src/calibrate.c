@@ -1,0 +1,254 @@
+/*
+ * memtirl-sim-calibrate: runs the two expert behaviours as scripted
+ * macro-action sequences directly on the simulator library (no LCM) and
+ * prints the sorting outcomes (TP, FP, FN, TN, precision, recall) per seed,
+ * their mean and standard deviation, and the mean duration of each
+ * macro-action. docs/simulator.md quotes its output.
+ */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "memtirl/sim/sim.h"
+
+typedef struct outcome {
+    int tp, fp, fn, tn;
+} outcome_t;
+
+typedef struct driver {
+    sim_t *sim;
+    outcome_t out;
+    double dur_sum[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS];
+    int dur_n[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS];
+    int64_t next_id;
+    int verbose;
+} driver_t;
+
+static const char *action_names[] = {"inspect", "roll", "pick", "place-conveyor", "place-bin",
+                                     "claim-new", "claim-next"};
+
+static void collect(driver_t *d, int ev)
+{
+    if (!(ev & SIM_EV_BATCH_END))
+        return;
+    const memtirl_batch_result_t *b = sim_last_batch_result(d->sim);
+    for (int i = 0; i < b->num_onions; ++i) {
+        const int binned = b->final_location[i] == MEMTIRL_ONION_T_LOCATION_IN_BIN;
+        if (b->blemished[i])
+            binned ? d->out.tp++ : d->out.fn++;
+        else
+            binned ? d->out.fp++ : d->out.tn++;
+    }
+}
+
+/* Runs one macro-action to its end; returns its status (-1: run finished). */
+static int run(driver_t *d, int action, int32_t target, int32_t *acted_on)
+{
+    memtirl_arm_result_t res;
+    if (sim_finished(d->sim))
+        return -1;
+    if (sim_command(d->sim, d->next_id++, action, target, &res) == 0) {
+        for (;;) {
+            const int ev = sim_step(d->sim);
+            collect(d, ev);
+            if (ev & SIM_EV_RESULT) {
+                res = *sim_last_result(d->sim);
+                break;
+            }
+        }
+    }
+    if (res.status == MEMTIRL_ARM_RESULT_T_STATUS_OK) {
+        d->dur_sum[action] += res.duration;
+        d->dur_n[action]++;
+    }
+    if (d->verbose)
+        fprintf(stderr, "t=%7.2f batch %d %-14s onion %3d -> status %d %.2fs %s\n",
+                sim_time(d->sim), sim_batch_id(d->sim), action_names[action], res.target_onion,
+                res.status, res.duration, res.detail);
+    if (acted_on)
+        *acted_on = res.target_onion;
+    return res.status;
+}
+
+/* Nothing left to do in this batch: let it run out. */
+static void idle_to_next_batch(driver_t *d)
+{
+    const int32_t b = sim_batch_id(d->sim);
+    while (!sim_finished(d->sim) && sim_batch_id(d->sim) == b)
+        collect(d, sim_step(d->sim));
+}
+
+static int32_t prediction_of(sim_t *sim, int32_t id)
+{
+    memtirl_world_state_t ws;
+    sim_world_state(sim, &ws);
+    for (int i = 0; i < ws.num_onions; ++i)
+        if (ws.onions[i].id == id)
+            return ws.onions[i].prediction;
+    return -1;
+}
+
+static void pick_inspect_place(driver_t *d)
+{
+    while (!sim_finished(d->sim)) {
+        int32_t id = -1;
+        const int32_t batch = sim_batch_id(d->sim);
+        int st = run(d, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, -1, &id);
+        if (st < 0)
+            break;
+        if (st != MEMTIRL_ARM_RESULT_T_STATUS_OK) {
+            idle_to_next_batch(d);
+            continue;
+        }
+        if (run(d, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id, NULL) != MEMTIRL_ARM_RESULT_T_STATUS_OK)
+            continue;
+        if (run(d, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_AFTER_PICKING, -1, NULL) !=
+            MEMTIRL_ARM_RESULT_T_STATUS_OK)
+            continue;
+        if (sim_batch_id(d->sim) != batch)
+            continue;
+        const int pred = prediction_of(d->sim, id);
+        run(d, pred == MEMTIRL_ONION_T_PREDICTION_BLEMISHED ? MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN
+                                                           : MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR,
+            -1, NULL);
+    }
+}
+
+static void roll_pick_place(driver_t *d)
+{
+    while (!sim_finished(d->sim)) {
+        int st = run(d, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1, NULL);
+        if (st < 0)
+            break;
+        if (st != MEMTIRL_ARM_RESULT_T_STATUS_OK) {
+            idle_to_next_batch(d);
+            continue;
+        }
+        const int32_t batch = sim_batch_id(d->sim);
+        while (!sim_finished(d->sim) && sim_batch_id(d->sim) == batch) {
+            int32_t id = -1;
+            st = run(d, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEXT_IN_LIST, -1, &id);
+            if (st != MEMTIRL_ARM_RESULT_T_STATUS_OK || id < 0)
+                break; /* list empty (and discarded): roll again */
+            if (run(d, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id, NULL) != MEMTIRL_ARM_RESULT_T_STATUS_OK)
+                continue;
+            run(d, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN, -1, NULL);
+        }
+    }
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: memtirl-sim-calibrate [options]\n"
+            "Scripts pick-inspect-place and roll-pick-place on the simulator library and\n"
+            "prints the sorting outcomes over several seeds.\n"
+            "  --seeds N          number of seeds (default 10)\n"
+            "  --first-seed S     first seed (default 1)\n"
+            "  --batches N        batches per run (default 3)\n"
+            "  --onions N         onions per batch (default 8)\n"
+            "  --batch-window S   simulated seconds per batch (default: simulator default)\n"
+            "  --behaviour B      pip, rpp or both (default both)\n"
+            "  --verbose          print every macro-action\n"
+            "  --help             this text\n"
+            "Exit codes: 0 ok, 1 bad option, 2 simulator failure.\n");
+}
+
+int main(int argc, char **argv)
+{
+    int seeds = 10, verbose = 0, which = 3;
+    long first = 1;
+    sim_config_t cfg;
+    sim_config_default(&cfg);
+    cfg.num_batches = 3;
+    static const struct option opts[] = {{"seeds", required_argument, 0, 's'},
+                                         {"first-seed", required_argument, 0, 'f'},
+                                         {"batches", required_argument, 0, 'b'},
+                                         {"onions", required_argument, 0, 'n'},
+                                         {"batch-window", required_argument, 0, 'w'},
+                                         {"behaviour", required_argument, 0, 'B'},
+                                         {"verbose", no_argument, 0, 'v'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 's': seeds = atoi(optarg); break;
+        case 'f': first = atol(optarg); break;
+        case 'b': cfg.num_batches = atoi(optarg); break;
+        case 'n': cfg.onions_per_batch = atoi(optarg); break;
+        case 'w': cfg.batch_window = atof(optarg); break;
+        case 'B':
+            which = !strcmp(optarg, "pip") ? 1 : !strcmp(optarg, "rpp") ? 2 : !strcmp(optarg, "both") ? 3 : 0;
+            if (!which) {
+                usage(stderr);
+                return 1;
+            }
+            break;
+        case 'v': verbose = 1; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+    char err[128];
+    if (seeds < 1 || cfg.num_batches < 1 || sim_config_validate(&cfg, err, sizeof err) != 0) {
+        fprintf(stderr, "memtirl-sim-calibrate: %s\n", seeds < 1 || cfg.num_batches < 1 ? "seeds and batches must be >= 1" : err);
+        return 1;
+    }
+    if (sim_global_init() != 0)
+        return 2;
+    for (int b = 1; b <= 2; ++b) {
+        if (!(which & b))
+            continue;
+        double sum[6] = {0}, sq[6] = {0};
+        double dsum[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
+        int dn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
+        printf("%s, %d batches of %d onions, window %.1f s\n", b == 1 ? "pick-inspect-place" : "roll-pick-place",
+               cfg.num_batches, cfg.onions_per_batch, cfg.batch_window);
+        printf("  seed   TP  FP  FN  TN  precision  recall\n");
+        for (int k = 0; k < seeds; ++k) {
+            cfg.seed = (uint64_t)(first + k);
+            driver_t d;
+            memset(&d, 0, sizeof d);
+            d.verbose = verbose;
+            d.sim = sim_create(&cfg);
+            if (!d.sim) {
+                fprintf(stderr, "memtirl-sim-calibrate: cannot create the simulator\n");
+                sim_global_shutdown();
+                return 2;
+            }
+            if (b == 1)
+                pick_inspect_place(&d);
+            else
+                roll_pick_place(&d);
+            const outcome_t o = d.out;
+            const double prec = o.tp + o.fp ? 100.0 * o.tp / (o.tp + o.fp) : 100.0;
+            const double rec = o.tp + o.fn ? 100.0 * o.tp / (o.tp + o.fn) : 0.0;
+            printf("  %4llu  %3d %3d %3d %3d  %8.1f%%  %5.1f%%\n", (unsigned long long)cfg.seed, o.tp,
+                   o.fp, o.fn, o.tn, prec, rec);
+            const double v[6] = {o.tp, o.fp, o.fn, o.tn, prec, rec};
+            for (int i = 0; i < 6; ++i)
+                sum[i] += v[i], sq[i] += v[i] * v[i];
+            for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
+                dsum[a] += d.dur_sum[a], dn[a] += d.dur_n[a];
+            sim_destroy(d.sim);
+        }
+        printf("  mean  ");
+        for (int i = 0; i < 6; ++i)
+            printf(i < 4 ? "%4.1f " : "%8.1f%% ", sum[i] / seeds);
+        printf("\n  sd    ");
+        for (int i = 0; i < 6; ++i) {
+            const double m = sum[i] / seeds;
+            printf(i < 4 ? "%4.1f " : "%8.1f%% ", sqrt(fmax(0.0, sq[i] / seeds - m * m)));
+        }
+        printf("\n  mean action durations (s):");
+        for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
+            if (dn[a])
+                printf(" %s %.2f (n=%d)", action_names[a], dsum[a] / dn[a], dn[a]);
+        printf("\n\n");
+    }
+    sim_global_shutdown();
+    return 0;
+}
