@@ -1,0 +1,14 @@
+# Integration tests of memtirl-learner and the memtirl CLI (label
+# "integration"); each test has its own LCM port in 7650-7669.
+add_executable(learner_test_tool learner_test_tool.cpp)
+target_link_libraries(learner_test_tool PRIVATE memtirl_learner memtirl_domain memtirl_lcmtypes_cpp
+                                        PkgConfig::LCM)
+
+set(_learner_it_port 7651)
+foreach(t learn_two_behaviours kill9_restart malformed_messages status_during_learning)
+  add_test(NAME learner.${t}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${_learner_it_port}
+                        ${PROJECT_SOURCE_DIR})
+  set_tests_properties(learner.${t} PROPERTIES LABELS integration TIMEOUT 180)
+  math(EXPR _learner_it_port "${_learner_it_port} + 1")
+endforeach()

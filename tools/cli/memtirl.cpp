@@ -1,0 +1,468 @@
+// memtirl: command-line client of memtirl-learner.
+//
+//   memtirl learn --method M [--wait] ...   send a LEARN_REQUEST, optionally follow it
+//   memtirl status [--window SEC]           print every process's latest status
+//
+// One thread: LCM's fd is polled with a timeout; handlers only copy the
+// latest message, and the loop decides what to print and when to stop.
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <getopt.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "memtirl/executor_status_t.hpp"
+#include "memtirl/learn_request_t.hpp"
+#include "memtirl/learned_model_t.hpp"
+#include "memtirl/learner_status_t.hpp"
+#include "memtirl/onion_mdp.h"
+#include "memtirl/sim_status_t.hpp"
+
+namespace {
+
+enum Exit { kOk = 0, kFailed = 1, kTimeout = 2, kUsage = 3, kLcm = 4 };
+
+using Clock = std::chrono::steady_clock;
+
+void usage(FILE *out)
+{
+    std::fprintf(out,
+"Usage: memtirl learn --method M [--wait] [--seed S] [--max-clusters K]\n"
+"                     [--max-iterations N] [--cancel-running] [--timeout SEC]\n"
+"                     [--summary-start MODE] [--lcm-url URL]\n"
+"       memtirl status [--window SEC] [--lcm-url URL]\n"
+"       memtirl --help\n"
+"\n"
+"learn    sends a LEARN_REQUEST to memtirl-learner. With --wait it follows the\n"
+"         run on LEARNER_STATUS (a progress bar when stdout is a terminal,\n"
+"         plain lines otherwise) and prints the LEARNED_MODEL that answers it:\n"
+"         per behaviour the weights, the size, and the action the policy takes\n"
+"         in every state reachable from the start distribution.\n"
+"  --method M          memtirl, emmlirl, dpmbirl or maxent (the daemon decides\n"
+"                      what it knows)\n"
+"  --wait              wait for the model and print it\n"
+"  --seed S            seed of the run (default 1)\n"
+"  --max-clusters K    ME-MTIRL start clusters / EM-MLIRL K (default 0: method default)\n"
+"  --max-iterations N  (default 0: method default)\n"
+"  --cancel-running    cancel a run in progress instead of queueing behind it\n"
+"  --timeout SEC       give up waiting after SEC seconds (default 600)\n"
+"  --summary-start M   start distribution of the policy summary: single,\n"
+"                      conveyor-empty-list, conveyor, uniform (default %s)\n"
+"status   listens for --window SEC (default 2.5) and prints the latest\n"
+"         LEARNER_STATUS, SIM_STATUS and EXECUTOR_STATUS heard.\n"
+"  --lcm-url URL       LCM URL (default $LCM_DEFAULT_URL; a udpm URL gets\n"
+"                      recv_buf_size=4194304 added so large models arrive)\n"
+"\n"
+"Channels: publishes LEARN_REQUEST; subscribes LEARNER_STATUS, LEARNED_MODEL,\n"
+"SIM_STATUS, EXECUTOR_STATUS.\n"
+"Exit codes: 0 success (status: something was heard), 1 the run failed or was\n"
+"cancelled (status: nothing heard), 2 timeout, 3 bad command line, 4 LCM error.\n",
+                 om_start_mode_name(OM_START_DEFAULT));
+}
+
+std::string lcm_url(const std::string &given)
+{
+    std::string url = given;
+    if (url.empty()) {
+        const char *env = std::getenv("LCM_DEFAULT_URL");
+        url = env ? env : "udpm://239.255.76.67:7667?ttl=0";
+    }
+    if (url.rfind("udpm://", 0) == 0 && url.find("recv_buf_size") == std::string::npos)
+        url += std::string(url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=4194304";
+    return url;
+}
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+int64_t wall_utime()
+{
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
+}
+
+/** Waits up to @p ms for LCM traffic and handles what is ready. False on error. */
+bool pump(lcm::LCM &lcm, int ms)
+{
+    struct pollfd p = {lcm.getFileno(), POLLIN, 0};
+    int n = poll(&p, 1, ms);
+    if (n < 0) return errno == EINTR;
+    if (n > 0 && (p.revents & POLLIN)) {
+        if (lcm.handle() != 0) return false;
+        while (lcm.handleTimeout(0) > 0) {
+        }
+    }
+    return true;
+}
+
+const char *status_state_name(int s)
+{
+    switch (s) {
+    case memtirl::learner_status_t::STATE_IDLE: return "idle";
+    case memtirl::learner_status_t::STATE_LEARNING: return "learning";
+    case memtirl::learner_status_t::STATE_ERROR: return "error";
+    }
+    return "?";
+}
+
+const char *model_status_name(int s)
+{
+    switch (s) {
+    case memtirl::learned_model_t::STATUS_OK: return "OK";
+    case memtirl::learned_model_t::STATUS_FAILED: return "FAILED";
+    case memtirl::learned_model_t::STATUS_CANCELLED: return "CANCELLED";
+    }
+    return "?";
+}
+
+/** States reachable from the support of @p start under a deterministic policy table. */
+std::vector<int> reachable(const std::vector<int8_t> &policy, const double *start)
+{
+    std::vector<char> seen(OM_NUM_STATES, 0);
+    std::vector<int> order, stack;
+    for (int s = 0; s < OM_NUM_STATES; ++s)
+        if (start[s] > 0) {
+            seen[size_t(s)] = 1;
+            stack.push_back(s);
+        }
+    while (!stack.empty()) {
+        int s = stack.back();
+        stack.pop_back();
+        order.push_back(s);
+        if (size_t(s) >= policy.size() || policy[size_t(s)] < 0) continue;
+        om_outcome_t out[OM_MAX_OUTCOMES];
+        int n = om_transition(s, policy[size_t(s)], out);
+        for (int k = 0; k < n; ++k)
+            if (out[k].prob > 0 && !seen[size_t(out[k].next_state)]) {
+                seen[size_t(out[k].next_state)] = 1;
+                stack.push_back(out[k].next_state);
+            }
+    }
+    std::sort(order.begin(), order.end());
+    return order;
+}
+
+void print_model(const memtirl::learned_model_t &m, int summary_start)
+{
+    std::printf("model %lld (method %s, request %lld): %s", (long long)m.model_id, m.method.c_str(),
+                (long long)m.request_id, model_status_name(m.status));
+    if (m.status != memtirl::learned_model_t::STATUS_OK) {
+        std::printf(": %s\n", m.error.c_str());
+        return;
+    }
+    std::printf(", %d behaviour%s, %d demonstrations, %d iterations, %.3f s, objective %.6g\n",
+                m.num_behaviours, m.num_behaviours == 1 ? "" : "s", m.num_demos, m.iterations,
+                m.seconds, m.objective);
+    if (m.has_ile) std::printf("ILE %.6g (%.3f%% of |V*|)\n", m.ile, m.ile_pct);
+    double start[OM_NUM_STATES];
+    om_start_distribution(summary_start, start);
+    for (int d = 0; d < m.num_behaviours; ++d) {
+        const auto &b = m.behaviours[size_t(d)];
+        std::printf("\n%s: %d demonstrations, mixture weight %.3f\n", b.name.c_str(), b.num_assigned,
+                    b.mixture_weight);
+        std::printf("  weights:");
+        for (int k = 0; k < b.num_features; ++k) {
+            const char *fname = b.num_features == OM_NUM_FEATURES ? om_feature_name(k) : nullptr;
+            if (fname) std::printf(" %s=%.4f", fname, b.weights[size_t(k)]);
+            else std::printf(" w%d=%.4f", k, b.weights[size_t(k)]);
+        }
+        std::printf("\n");
+        if (b.num_states != OM_NUM_STATES) {
+            std::printf("  policy over %d states (not the onion MDP; no summary)\n", b.num_states);
+            continue;
+        }
+        auto states = reachable(b.policy, start);
+        std::printf("  policy on the %zu states reachable from the %s start:\n", states.size(),
+                    om_start_mode_name(summary_start));
+        for (int s : states) {
+            char name[128];
+            om_state_name(s, name, sizeof name);
+            const int a = b.policy[size_t(s)];
+            std::printf("    %-62s -> %s\n", name, a >= 0 ? om_action_name(a) : "(none)");
+        }
+    }
+}
+
+struct LearnWatcher {
+    int64_t request_id = 0;
+    std::optional<memtirl::learner_status_t> status;
+    bool status_new = false;
+    std::optional<memtirl::learned_model_t> model;
+
+    void on_status(const lcm::ReceiveBuffer *, const std::string &, const memtirl::learner_status_t *m)
+    {
+        status = *m;
+        status_new = true;
+    }
+    void on_model(const lcm::ReceiveBuffer *, const std::string &, const memtirl::learned_model_t *m)
+    {
+        if (m->request_id == request_id) model = *m;
+    }
+};
+
+int cmd_learn(int argc, char **argv)
+{
+    std::string method, url;
+    bool wait = false, cancel = false;
+    long long seed = 1;
+    long clusters = 0, iterations = 0;
+    double timeout = 600;
+    int summary_start = OM_START_DEFAULT;
+    enum { kMethod = 256, kWait, kSeed, kClusters, kIter, kCancel, kTimeout, kUrl, kSummary };
+    static const struct option opts[] = {
+        {"method", required_argument, nullptr, kMethod},
+        {"wait", no_argument, nullptr, kWait},
+        {"seed", required_argument, nullptr, kSeed},
+        {"max-clusters", required_argument, nullptr, kClusters},
+        {"max-iterations", required_argument, nullptr, kIter},
+        {"cancel-running", no_argument, nullptr, kCancel},
+        {"timeout", required_argument, nullptr, kTimeout},
+        {"lcm-url", required_argument, nullptr, kUrl},
+        {"summary-start", required_argument, nullptr, kSummary},
+        {"help", no_argument, nullptr, 'h'},
+        {nullptr, 0, nullptr, 0}};
+    int c;
+    char *end;
+    while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
+        bool ok = true;
+        errno = 0;
+        switch (c) {
+        case kMethod: method = optarg; break;
+        case kWait: wait = true; break;
+        case kSeed: seed = std::strtoll(optarg, &end, 10); ok = !errno && *end == 0 && end != optarg; break;
+        case kClusters: clusters = std::strtol(optarg, &end, 10); ok = !errno && *end == 0 && clusters >= 0 && clusters <= memtirl::learned_model_t::MAX_BEHAVIOURS; break;
+        case kIter: iterations = std::strtol(optarg, &end, 10); ok = !errno && *end == 0 && iterations >= 0 && iterations <= 1000000; break;
+        case kCancel: cancel = true; break;
+        case kTimeout: timeout = std::strtod(optarg, &end); ok = !errno && *end == 0 && timeout > 0; break;
+        case kUrl: url = optarg; break;
+        case kSummary: summary_start = om_start_mode_from_name(optarg); ok = summary_start >= 0; break;
+        case 'h': usage(stdout); return kOk;
+        default: usage(stderr); return kUsage;
+        }
+        if (!ok) {
+            std::fprintf(stderr, "memtirl learn: bad value '%s'\n", optarg);
+            return kUsage;
+        }
+    }
+    if (method.empty()) {
+        std::fprintf(stderr, "memtirl learn: --method is required\n");
+        return kUsage;
+    }
+    lcm::LCM lcm(lcm_url(url));
+    if (!lcm.good()) {
+        std::fprintf(stderr, "memtirl: cannot create LCM\n");
+        return kLcm;
+    }
+    LearnWatcher w;
+    // Unique enough across clients: microseconds since the epoch, never 0.
+    w.request_id = wall_utime() ^ (int64_t(getpid()) << 48);
+    if (w.request_id <= 0) w.request_id = -w.request_id + 1;
+    lcm.subscribe("LEARNER_STATUS", &LearnWatcher::on_status, &w);
+    lcm.subscribe("LEARNED_MODEL", &LearnWatcher::on_model, &w);
+
+    memtirl::learn_request_t req;
+    req.utime = wall_utime();
+    req.seq = 0;
+    req.request_id = w.request_id;
+    req.method = method;
+    req.if_busy = cancel ? memtirl::learn_request_t::IF_BUSY_CANCEL_RUNNING
+                         : memtirl::learn_request_t::IF_BUSY_QUEUE;
+    req.seed = seed;
+    req.max_clusters = int32_t(clusters);
+    req.max_iterations = int32_t(iterations);
+    if (lcm.publish("LEARN_REQUEST", &req) != 0) {
+        std::fprintf(stderr, "memtirl: publishing LEARN_REQUEST failed\n");
+        return kLcm;
+    }
+    std::fprintf(stderr, "memtirl: request %lld (%s) sent\n", (long long)w.request_id, method.c_str());
+    if (!wait) return kOk;
+
+    const bool tty = isatty(STDOUT_FILENO);
+    const auto t0 = Clock::now();
+    auto last_line = t0 - std::chrono::seconds(10);
+    int last_iteration = -1;
+    bool bar_shown = false;
+    while (!w.model) {
+        if (since(t0) > timeout) {
+            if (bar_shown) std::printf("\n");
+            std::fprintf(stderr, "memtirl: no model for request %lld after %.0f s\n",
+                         (long long)w.request_id, timeout);
+            return kTimeout;
+        }
+        if (!pump(lcm, 200)) {
+            std::fprintf(stderr, "memtirl: LCM error\n");
+            return kLcm;
+        }
+        if (!w.status_new || !w.status) continue;
+        w.status_new = false;
+        const auto &s = *w.status;
+        if (s.request_id != w.request_id) {
+            if (!tty && since(last_line) >= 5.0) {
+                std::printf("waiting: learner %s on request %lld, %d queued\n",
+                            status_state_name(s.state), (long long)s.request_id, s.queued_requests);
+                std::fflush(stdout);
+                last_line = Clock::now();
+            }
+            continue;
+        }
+        if (s.state != memtirl::learner_status_t::STATE_LEARNING) continue;
+        const double p = std::clamp(s.progress, 0.0, 1.0);
+        if (tty) {
+            const int width = 30, filled = int(std::lround(p * width));
+            std::printf("\r[%s%s] %3.0f%% it %d obj %.5g |g| %.2e clusters %d   ",
+                        std::string(size_t(filled), '#').c_str(),
+                        std::string(size_t(width - filled), '.').c_str(), p * 100, s.iteration,
+                        s.objective, s.gradient_norm, s.clusters);
+            std::fflush(stdout);
+            bar_shown = true;
+        } else if (s.iteration != last_iteration && since(last_line) >= 1.0) {
+            std::printf("progress %.0f%% iteration %d objective %.6g gradient %.3e clusters %d\n",
+                        p * 100, s.iteration, s.objective, s.gradient_norm, s.clusters);
+            std::fflush(stdout);
+            last_line = Clock::now();
+            last_iteration = s.iteration;
+        }
+    }
+    if (bar_shown) std::printf("\n");
+    print_model(*w.model, summary_start);
+    return w.model->status == memtirl::learned_model_t::STATUS_OK ? kOk : kFailed;
+}
+
+struct StatusWatcher {
+    std::optional<memtirl::learner_status_t> learner;
+    std::optional<memtirl::sim_status_t> sim;
+    std::optional<memtirl::executor_status_t> executor;
+    void on_learner(const lcm::ReceiveBuffer *, const std::string &, const memtirl::learner_status_t *m) { learner = *m; }
+    void on_sim(const lcm::ReceiveBuffer *, const std::string &, const memtirl::sim_status_t *m) { sim = *m; }
+    void on_executor(const lcm::ReceiveBuffer *, const std::string &, const memtirl::executor_status_t *m) { executor = *m; }
+};
+
+int cmd_status(int argc, char **argv)
+{
+    std::string url;
+    double window = 2.5;
+    static const struct option opts[] = {{"window", required_argument, nullptr, 'w'},
+                                         {"lcm-url", required_argument, nullptr, 'u'},
+                                         {"help", no_argument, nullptr, 'h'},
+                                         {nullptr, 0, nullptr, 0}};
+    int c;
+    char *end;
+    while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
+        switch (c) {
+        case 'w':
+            errno = 0;
+            window = std::strtod(optarg, &end);
+            if (errno || *end || !(window > 0)) {
+                std::fprintf(stderr, "memtirl status: bad --window '%s'\n", optarg);
+                return kUsage;
+            }
+            break;
+        case 'u': url = optarg; break;
+        case 'h': usage(stdout); return kOk;
+        default: usage(stderr); return kUsage;
+        }
+    }
+    lcm::LCM lcm(lcm_url(url));
+    if (!lcm.good()) {
+        std::fprintf(stderr, "memtirl: cannot create LCM\n");
+        return kLcm;
+    }
+    StatusWatcher w;
+    lcm.subscribe("LEARNER_STATUS", &StatusWatcher::on_learner, &w);
+    lcm.subscribe("SIM_STATUS", &StatusWatcher::on_sim, &w);
+    lcm.subscribe("EXECUTOR_STATUS", &StatusWatcher::on_executor, &w);
+    const auto t0 = Clock::now();
+    while (since(t0) < window) {
+        int ms = int((window - since(t0)) * 1000) + 1;
+        if (!pump(lcm, std::min(ms, 200))) return kLcm;
+    }
+    const double now = double(wall_utime());
+    auto age = [&](int64_t utime) { return (now - double(utime)) / 1e6; };
+    if (w.learner) {
+        const auto &s = *w.learner;
+        std::printf("LEARNER_STATUS (%.1f s ago): %s, up %.0f s, request %lld %s it %d obj %.6g "
+                    "|g| %.3e clusters %d progress %.0f%%, %d queued\n"
+                    "  demonstrations held %d, accepted %lld, duplicates %lld; models published %lld, last %lld\n"
+                    "  rejected: decode %lld range %lld inadmissible %lld length %lld nonfinite %lld "
+                    "size %lld request %lld\n",
+                    age(s.utime), status_state_name(s.state), s.uptime, (long long)s.request_id,
+                    s.method.c_str(), s.iteration, s.objective, s.gradient_norm, s.clusters,
+                    s.progress * 100, s.queued_requests, s.demonstrations_held,
+                    (long long)s.demonstrations_accepted, (long long)s.duplicates_ignored,
+                    (long long)s.models_published, (long long)s.last_model_id,
+                    (long long)s.rejected_decode, (long long)s.rejected_range,
+                    (long long)s.rejected_inadmissible, (long long)s.rejected_length,
+                    (long long)s.rejected_nonfinite, (long long)s.rejected_size,
+                    (long long)s.rejected_request);
+        if (!s.last_error.empty()) std::printf("  last error: %s\n", s.last_error.c_str());
+    } else {
+        std::printf("LEARNER_STATUS: not heard in %.1f s\n", window);
+    }
+    if (w.sim) {
+        const auto &s = *w.sim;
+        std::printf("SIM_STATUS (%.1f s ago): run %lld seed %lld, up %.0f s, sim time %.1f s, "
+                    "real-time factor %.2f, speed %.2f%s, batch %d\n"
+                    "  commands %lld (rejected %lld), actions ok %lld failed %lld, batches %lld, "
+                    "octomap updates %lld\n",
+                    age(s.utime), (long long)s.run_id, (long long)s.seed, s.uptime, s.sim_time,
+                    s.real_time_factor, s.speed, s.paused ? " (paused)" : "", s.batch_id,
+                    (long long)s.commands_received, (long long)s.commands_rejected,
+                    (long long)s.actions_succeeded, (long long)s.actions_failed,
+                    (long long)s.batches_completed, (long long)s.octomap_updates);
+        if (!s.last_error.empty()) std::printf("  last error: %s\n", s.last_error.c_str());
+    } else {
+        std::printf("SIM_STATUS: not heard in %.1f s\n", window);
+    }
+    if (w.executor) {
+        const auto &s = *w.executor;
+        static const char *modes[] = {"expert", "evaluate"};
+        static const char *states[] = {"waiting", "running", "done", "error"};
+        std::printf("EXECUTOR_STATUS (%.1f s ago): %s, %s, up %.0f s, model %lld behaviour %d, "
+                    "episode %d/%d, steps %lld\n"
+                    "  commands %lld, timed out %lld, failed %lld, retries %lld, inadmissible %lld, "
+                    "vanished %lld, sim restarts %lld, demonstrations %lld, models rejected %lld\n",
+                    age(s.utime), (s.mode >= 0 && s.mode < 2) ? modes[s.mode] : "?",
+                    (s.state >= 0 && s.state < 4) ? states[s.state] : "?", s.uptime,
+                    (long long)s.model_id, s.behaviour, s.episode, s.episodes_total,
+                    (long long)s.steps, (long long)s.commands_sent, (long long)s.results_timed_out,
+                    (long long)s.results_failed, (long long)s.retries,
+                    (long long)s.inadmissible_actions, (long long)s.onions_vanished,
+                    (long long)s.sim_restarts, (long long)s.demonstrations_published,
+                    (long long)s.models_rejected);
+        if (!s.last_error.empty()) std::printf("  last error: %s\n", s.last_error.c_str());
+    } else {
+        std::printf("EXECUTOR_STATUS: not heard in %.1f s\n", window);
+    }
+    return (w.learner || w.sim || w.executor) ? kOk : kFailed;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return kUsage;
+    }
+    const std::string cmd = argv[1];
+    if (cmd == "-h" || cmd == "--help") {
+        usage(stdout);
+        return kOk;
+    }
+    if (cmd == "learn") return cmd_learn(argc - 1, argv + 1);
+    if (cmd == "status") return cmd_status(argc - 1, argv + 1);
+    std::fprintf(stderr, "memtirl: unknown command '%s'\n", cmd.c_str());
+    usage(stderr);
+    return kUsage;
+}
