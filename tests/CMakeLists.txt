@@ -1,7 +1,20 @@
 # Integration tests: they start the real processes under ctest (label
-# "integration"), each on its own LCM port. One folder per area.
-foreach(area learner simulator executor system tools)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+# "integration"), each on its own LCM port. One folder per area; an area is
+# built only when the component it tests is (see MEMTIRL_COMPONENTS).
+set(_all_components learner simulator executor tools)
+foreach(area learner simulator executor tools system)
+  if(area STREQUAL "system")
+    set(_needed ${_all_components})
+  else()
+    set(_needed ${area})
+  endif()
+  set(_ok TRUE)
+  foreach(c ${_needed})
+    if(NOT c IN_LIST MEMTIRL_COMPONENTS)
+      set(_ok FALSE)
+    endif()
+  endforeach()
+  if(_ok AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
 endforeach()

@@ -1,6 +1,8 @@
 /* memtirl-lcm-wait: blocks until a message arrives on every given channel,
  * or until a timeout. Launch scripts and ctest fixtures use it to wait for a
- * daemon's first status message instead of sleeping.
+ * daemon's first status message instead of sleeping; with --save it also
+ * keeps the raw bytes of the last message heard (e.g. a LEARNED_MODEL, which
+ * memtirl-executor --model reads back).
  *
  * One thread: lcm_handle_timeout() on LCM's file descriptor with the time
  * that remains, so it never busy-waits. */
@@ -20,6 +22,8 @@ typedef struct wait_state {
     int heard[MAX_CHANNELS];
     int count; /* messages required per channel */
     int received[MAX_CHANNELS];
+    const char *save_path; /* NULL: do not save */
+    int save_failed;
 } wait_state_t;
 
 static volatile sig_atomic_t g_stop;
@@ -30,13 +34,37 @@ static void on_signal(int sig)
     g_stop = 1;
 }
 
+/* Writes to a temporary file and renames it, so a reader never sees half a message. */
+static int save_message(const char *path, const void *data, size_t len)
+{
+    char tmp[4096];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        return -1;
+    FILE *f = fopen(tmp, "wb");
+    if (!f)
+        return -1;
+    int ok = fwrite(data, 1, len, f) == len;
+    ok &= fclose(f) == 0;
+    if (!ok || rename(tmp, path) != 0) {
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
 static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    (void)rbuf;
     wait_state_t *st = user;
-    for (int i = 0; i < st->num_channels; ++i)
-        if (strcmp(channel, st->channels[i]) == 0 && ++st->received[i] >= st->count)
+    for (int i = 0; i < st->num_channels; ++i) {
+        if (strcmp(channel, st->channels[i]) != 0)
+            continue;
+        if (st->save_path && save_message(st->save_path, rbuf->data, rbuf->data_size) != 0) {
+            fprintf(stderr, "memtirl-lcm-wait: cannot write %s\n", st->save_path);
+            st->save_failed = 1;
+        }
+        if (++st->received[i] >= st->count)
             st->heard[i] = 1;
+    }
 }
 
 static double now_s(void)
@@ -56,10 +84,12 @@ static void usage(FILE *f)
             "                   always use ttl=0)\n"
             "  --timeout SEC    give up after SEC seconds (default 10)\n"
             "  --count N        messages needed per channel (default 1)\n"
+            "  --save FILE      write the raw bytes of each message heard to FILE (the\n"
+            "                   last one wins; one channel only)\n"
             "  -h, --help       this text\n\n"
             "exit codes: 0 every channel heard; 1 bad usage or LCM failure;\n"
             "            2 timeout (the channels not heard are printed on stderr);\n"
-            "            3 interrupted by SIGINT/SIGTERM\n");
+            "            3 interrupted by SIGINT/SIGTERM; 4 --save could not write\n");
 }
 
 int main(int argc, char **argv)
@@ -72,6 +102,7 @@ int main(int argc, char **argv)
     static const struct option opts[] = {{"lcm-url", required_argument, 0, 'u'},
                                          {"timeout", required_argument, 0, 't'},
                                          {"count", required_argument, 0, 'c'},
+                                         {"save", required_argument, 0, 's'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     int c;
@@ -93,6 +124,7 @@ int main(int argc, char **argv)
                 return 1;
             }
             break;
+        case 's': st.save_path = optarg; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 1;
         }
@@ -100,6 +132,10 @@ int main(int argc, char **argv)
     if (optind >= argc || argc - optind > MAX_CHANNELS) {
         fprintf(stderr, "memtirl-lcm-wait: give 1 to %d channels\n", MAX_CHANNELS);
         usage(stderr);
+        return 1;
+    }
+    if (st.save_path && argc - optind != 1) {
+        fprintf(stderr, "memtirl-lcm-wait: --save takes exactly one channel\n");
         return 1;
     }
     lcm_t *lcm = lcm_create(url);
@@ -135,6 +171,8 @@ int main(int argc, char **argv)
     }
     if (g_stop && rc != 0)
         rc = 3;
+    if (rc == 0 && st.save_failed)
+        rc = 4;
     if (rc == 2)
         for (int i = 0; i < st.num_channels; ++i)
             if (!st.heard[i])

@@ -1,0 +1,173 @@
+/* memtirl-sort-table: records SORT_OUTCOME messages as CSV rows, so that the
+ * launch script can build the paper's Table 1 from what the executor
+ * actually published. One thread; lcm_handle_timeout() on LCM's descriptor,
+ * never busy-waiting. */
+#include <errno.h>
+#include <getopt.h>
+#include <lcm/lcm.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "memtirl_sort_outcome_t.h"
+
+typedef struct table_state {
+    FILE *csv;
+    const char *label;
+    long seed;
+    int wanted;
+    int received;
+    int rejected;
+} table_state_t;
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+static int outcome_valid(const memtirl_sort_outcome_t *m)
+{
+    if (m->tp < 0 || m->fp < 0 || m->fn < 0 || m->tn < 0 || m->batches < 0)
+        return 0;
+    if (!m->behaviour_name || strchr(m->behaviour_name, ',') || strchr(m->behaviour_name, '\n'))
+        return 0;
+    return 1;
+}
+
+static void on_outcome(const lcm_recv_buf_t *rbuf, const char *channel,
+                       const memtirl_sort_outcome_t *m, void *user)
+{
+    (void)rbuf;
+    (void)channel;
+    table_state_t *st = user;
+    if (!outcome_valid(m)) {
+        st->rejected++;
+        fprintf(stderr, "memtirl-sort-table: dropped a malformed SORT_OUTCOME\n");
+        return;
+    }
+    fprintf(st->csv, "%s,%s,%ld,%d,%d,%d,%d,%d,%d,%d,%d,%d\n", st->label, m->behaviour_name,
+            st->seed, m->behaviour, m->batches, m->tp, m->fp, m->fn, m->tn, m->onions_seen,
+            m->failed_actions, m->pick_place_cycles);
+    fflush(st->csv);
+    st->received++;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: memtirl-sort-table --csv FILE --label TEXT [options]\n"
+            "Appends one CSV row per SORT_OUTCOME message heard:\n"
+            "  label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
+            "failed_actions,pick_place_cycles\n"
+            "(a header is written when FILE is new or empty).\n\n"
+            "options:\n"
+            "  --csv FILE      output file (appended)\n"
+            "  --label TEXT    first column, e.g. \"Expert\" or \"memtirl\" (no commas)\n"
+            "  --seed N        third column (default 0)\n"
+            "  --count N       exit after N outcomes (default 0 = until SIGINT/SIGTERM)\n"
+            "  --timeout SEC   give up after SEC seconds (default 0 = never)\n"
+            "  --lcm-url URL   LCM provider (default $LCM_DEFAULT_URL; keep ttl=0)\n"
+            "  -h, --help      this text\n\n"
+            "channels: subscribes SORT_OUTCOME\n"
+            "exit codes: 0 --count outcomes recorded (or stopped by a signal); 1 bad usage,\n"
+            "            LCM or file error; 2 timeout before --count outcomes\n");
+}
+
+int main(int argc, char **argv)
+{
+    const char *url = NULL, *csv_path = NULL;
+    table_state_t st;
+    memset(&st, 0, sizeof st);
+    double timeout = 0;
+    static const struct option opts[] = {
+        {"csv", required_argument, 0, 'o'},   {"label", required_argument, 0, 'l'},
+        {"seed", required_argument, 0, 's'},  {"count", required_argument, 0, 'c'},
+        {"timeout", required_argument, 0, 't'}, {"lcm-url", required_argument, 0, 'u'},
+        {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        char *end = NULL;
+        switch (c) {
+        case 'o': csv_path = optarg; break;
+        case 'l': st.label = optarg; break;
+        case 's':
+            st.seed = strtol(optarg, &end, 10);
+            if (!end || *end) {
+                fprintf(stderr, "memtirl-sort-table: --seed must be an integer\n");
+                return 1;
+            }
+            break;
+        case 'c':
+            st.wanted = (int)strtol(optarg, &end, 10);
+            if (!end || *end || st.wanted < 0) {
+                fprintf(stderr, "memtirl-sort-table: --count must be a non-negative integer\n");
+                return 1;
+            }
+            break;
+        case 't':
+            timeout = strtod(optarg, &end);
+            if (!end || *end || timeout < 0 || !isfinite(timeout)) {
+                fprintf(stderr, "memtirl-sort-table: --timeout must be a non-negative number\n");
+                return 1;
+            }
+            break;
+        case 'u': url = optarg; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+    if (!csv_path || !st.label || strchr(st.label, ',') || optind != argc) {
+        fprintf(stderr, "memtirl-sort-table: --csv and --label (without commas) are required\n");
+        usage(stderr);
+        return 1;
+    }
+    st.csv = fopen(csv_path, "a");
+    if (!st.csv) {
+        fprintf(stderr, "memtirl-sort-table: cannot open %s: %s\n", csv_path, strerror(errno));
+        return 1;
+    }
+    if (ftell(st.csv) == 0)
+        fprintf(st.csv, "label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
+                        "failed_actions,pick_place_cycles\n");
+    lcm_t *lcm = lcm_create(url);
+    if (!lcm) {
+        fprintf(stderr, "memtirl-sort-table: cannot create LCM for '%s'\n", url ? url : "(default)");
+        fclose(st.csv);
+        return 1;
+    }
+    memtirl_sort_outcome_t_subscribe(lcm, "SORT_OUTCOME", on_outcome, &st);
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    double deadline = timeout > 0 ? now_s() + timeout : 0;
+    int rc = 0;
+    while (!g_stop && (st.wanted == 0 || st.received < st.wanted)) {
+        if (deadline > 0 && now_s() >= deadline) {
+            fprintf(stderr, "memtirl-sort-table: %d of %d outcomes within %.0f s\n", st.received,
+                    st.wanted, timeout);
+            rc = 2;
+            break;
+        }
+        if (lcm_handle_timeout(lcm, 200) < 0) {
+            fprintf(stderr, "memtirl-sort-table: LCM receive failed\n");
+            rc = 1;
+            break;
+        }
+    }
+    lcm_destroy(lcm);
+    if (fclose(st.csv) != 0 && rc == 0)
+        rc = 1;
+    return rc;
+}
