@@ -125,12 +125,14 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
     }
     if (static_cast<int>(out.greedy.size()) != S) out.greedy.assign(static_cast<size_t>(S), -1);
 
+    // UMFPACK's solve reads the matrix again, so it must outlive every solve.
+    ColMatrix m;
     Eigen::UmfPackLU<ColMatrix> lu;
     Eigen::VectorXd v(S), q(rows), log_pi(rows), soft_v(S);
     bool converged = false;
     int it = 0;
     for (; it < kMaxPolicyIterations && !converged; ++it) {
-        const ColMatrix m = evaluation_matrix(mdp, weight);
+        m = evaluation_matrix(mdp, weight);
         lu.compute(m);
         if (lu.info() != Eigen::Success)
             return Status::error(ErrorCode::kNumerical, "policy evaluation: sparse LU failed");
@@ -167,7 +169,7 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
         improve_greedy(mdp, q, out.greedy);
         // One more evaluation with the final policy makes v, q and the
         // derivative system consistent to machine precision.
-        const ColMatrix m = evaluation_matrix(mdp, weight);
+        m = evaluation_matrix(mdp, weight);
         lu.compute(m);
         if (lu.info() != Eigen::Success)
             return Status::error(ErrorCode::kNumerical, "policy evaluation: sparse LU failed");

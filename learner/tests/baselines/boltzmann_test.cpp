@@ -64,7 +64,9 @@ TEST(Boltzmann, OptimalMatchesTheLearnersOptimalPolicy) {
         ASSERT_TRUE(ref.has_value()) << ref.error();
         EXPECT_LT((ref->V - sol.v).lpNorm<Eigen::Infinity>(), 1e-9);
         for (int s = 0; s < mdp.num_states; ++s)
-            if (sol.greedy[s] >= 0) EXPECT_EQ(mdp.row_action[sol.greedy[s]], ref->policy[s]) << s;
+            if (sol.greedy[s] >= 0) {
+                EXPECT_EQ(mdp.row_action[sol.greedy[s]], ref->policy[s]) << s;
+            }
     }
 }
 
@@ -94,7 +96,9 @@ void check_gradient(const TabularMdp &mdp, const Eigen::VectorXd &th, double bet
         BoltzmannSolution sp, sm;
         ASSERT_TRUE(solve_boltzmann(mdp, tp, beta, backup, false, sp));
         ASSERT_TRUE(solve_boltzmann(mdp, tm, beta, backup, false, sm));
-        if (backup == Backup::kOptimal) ASSERT_EQ(sp.greedy, sm.greedy) << "theta sits on a policy switch";
+        if (backup == Backup::kOptimal) {
+            ASSERT_EQ(sp.greedy, sm.greedy) << "theta sits on a policy switch";
+        }
         const Eigen::VectorXd dq = (sp.q - sm.q) / (2 * h);
         const Eigen::VectorXd dl = (sp.log_pi - sm.log_pi) / (2 * h);
         const double scale_q = std::max(1.0, sol.dq.col(k).lpNorm<Eigen::Infinity>());

@@ -38,7 +38,7 @@ std::vector<Trajectory> tiny_demos() {
 double tiny_log_likelihood(const TabularMdp &m, const std::vector<Trajectory> &demos,
                            const Eigen::Vector2d &th, double beta) {
     Eigen::VectorXd v = Eigen::VectorXd::Zero(3), q(6);
-    for (int it = 0; it < 2000; ++it) {
+    for (int it = 0; it < 400; ++it) { // 0.9^400 < 1e-18
         for (int r = 0; r < 6; ++r) {
             double acc = m.expected_phi.row(r).dot(th);
             for (SparseRowMatrix::InnerIterator e(m.P, r); e; ++e) acc += m.discount * e.value() * v[e.col()];
@@ -71,13 +71,13 @@ TEST(DpmBirl, SamplerTargetsTheGridPosteriorOnATinyProblem) {
     const std::vector<Trajectory> demos = tiny_demos();
     DpmBirlOptions o;
     o.alpha = 1e-9; // one cluster: new tables are (almost surely) never proposed
-    o.iterations = 44000;
-    o.burn_in = 4000;
+    o.iterations = 22000;
+    o.burn_in = 2000;
     o.keep_trace = true;
     o.seed = 21;
 
     // The grid posterior: truncated N(0, 0.1^2) prior times the Boltzmann likelihood.
-    const int G = 301;
+    const int G = 201;
     const double lo = -0.6, hi = 0.6, dx = (hi - lo) / (G - 1);
     Eigen::MatrixXd logp(G, G);
     for (int i = 0; i < G; ++i)

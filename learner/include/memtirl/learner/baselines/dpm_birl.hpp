@@ -54,7 +54,7 @@ struct DpmBirlOptions {
     double beta = 10.0;       ///< Boltzmann inverse temperature
     double prior_sigma = 0.1; ///< prior standard deviation of every weight
     double weight_bound = 1.0;///< prior support [-bound, bound] per weight
-    double step_size = 0.02;  ///< Langevin step tau for a one-demonstration cluster (before tuning)
+    double step_size = 0.15;  ///< Langevin step tau for a one-demonstration cluster (before tuning)
     bool adapt_step = true;   ///< tune the step multiplier during burn-in
     int weight_steps = 2;     ///< Langevin moves per cluster per sweep
     int max_clusters = 0;     ///< CRP truncation (0 = none)
