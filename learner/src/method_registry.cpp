@@ -6,6 +6,10 @@
 
 #include "memtirl/learner/method.hpp"
 #include "method_factories.hpp"
+#if MEMTIRL_HAVE_BASELINES
+#include "memtirl/learner/baselines/dpm_birl.hpp"
+#include "memtirl/learner/baselines/em_mlirl.hpp"
+#endif
 
 namespace memtirl::learner {
 
@@ -17,6 +21,10 @@ struct Entry {
 const Entry kMethods[] = {
     {"maxent", &make_maxent_method},
     {"memtirl", &make_memtirl_method},
+#if MEMTIRL_HAVE_BASELINES
+    {"emmlirl", &make_em_mlirl_method},
+    {"dpmbirl", &make_dpm_birl_method},
+#endif
 };
 } // namespace
 
