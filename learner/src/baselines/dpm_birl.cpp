@@ -381,8 +381,8 @@ public:
     std::string description() const override {
         return "DPM-BIRL (Choi & Kim 2012): Dirichlet-process mixture of Boltzmann/Q* Bayesian IRL, "
                "MH cluster moves (CRP proposal) and Langevin weight moves, MAP sample; params burn_in "
-               "(100), alpha (1), beta (10), prior_sigma (0.1), weight_bound (1), step_size (0.15), "
-               "adapt_step (1), weight_steps (2); max_iterations = sweeps (300)";
+               "(150), alpha (1), beta (10), prior_sigma (0.1), weight_bound (1), step_size (0.15), "
+               "adapt_step (1), weight_steps (2); max_iterations = sweeps (500)";
     }
     Expected<MultiTaskResult> learn(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
                                     const MethodOptions &options,

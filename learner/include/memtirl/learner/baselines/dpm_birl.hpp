@@ -48,8 +48,8 @@
 namespace memtirl::learner::baselines {
 
 struct DpmBirlOptions {
-    int iterations = 300;     ///< sweeps in all, burn-in included
-    int burn_in = 100;        ///< sweeps that tune the step and are left out of the trace
+    int iterations = 500;     ///< sweeps in all, burn-in included
+    int burn_in = 150;        ///< sweeps that tune the step and are left out of the trace
     double alpha = 1.0;       ///< DP concentration
     double beta = 10.0;       ///< Boltzmann inverse temperature
     double prior_sigma = 0.1; ///< prior standard deviation of every weight
