@@ -24,6 +24,7 @@ typedef struct driver {
     int dur_n[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS];
     int64_t next_id;
     int verbose;
+    int roll_flag[2], roll_n[2]; /* [true quality]: predicted blemished / looked at */
 } driver_t;
 
 static const char *action_names[] = {"inspect", "roll", "pick", "place-conveyor", "place-bin",
@@ -69,6 +70,20 @@ static int run(driver_t *d, int action, int32_t target, int32_t *acted_on)
                 res.status, res.duration, res.detail);
     if (acted_on)
         *acted_on = res.target_onion;
+    if (action == MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING &&
+        res.status == MEMTIRL_ARM_RESULT_T_STATUS_OK) {
+        memtirl_world_state_t ws;
+        sim_world_state(d->sim, &ws);
+        for (int i = 0; i < ws.num_onions; ++i) {
+            const memtirl_onion_t *o = &ws.onions[i];
+            if (o->location != MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR &&
+                o->location != MEMTIRL_ONION_T_LOCATION_PLACED)
+                continue;
+            const int b = sim_onion_blemished(d->sim, o->id) == 1;
+            d->roll_n[b]++;
+            d->roll_flag[b] += o->prediction == MEMTIRL_ONION_T_PREDICTION_BLEMISHED;
+        }
+    }
     return res.status;
 }
 
@@ -204,6 +219,7 @@ int main(int argc, char **argv)
             continue;
         double sum[6] = {0}, sq[6] = {0};
         double dsum[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
+        int rf[2] = {0, 0}, rn[2] = {0, 0};
         int dn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
         printf("%s, %d batches of %d onions, window %.1f s\n", b == 1 ? "pick-inspect-place" : "roll-pick-place",
                cfg.num_batches, cfg.onions_per_batch, cfg.batch_window);
@@ -233,6 +249,8 @@ int main(int argc, char **argv)
                 sum[i] += v[i], sq[i] += v[i] * v[i];
             for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
                 dsum[a] += d.dur_sum[a], dn[a] += d.dur_n[a];
+            for (int q = 0; q < 2; ++q)
+                rf[q] += d.roll_flag[q], rn[q] += d.roll_n[q];
             sim_destroy(d.sim);
         }
         printf("  mean  ");
@@ -247,7 +265,12 @@ int main(int argc, char **argv)
         for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
             if (dn[a])
                 printf(" %s %.2f (n=%d)", action_names[a], dsum[a] / dn[a], dn[a]);
-        printf("\n\n");
+        printf("\n");
+        if (rn[0] + rn[1])
+            printf("  after a roll: %.1f%% of blemished (n=%d) and %.1f%% of good onions (n=%d) "
+                   "predicted blemished\n",
+                   rn[1] ? 100.0 * rf[1] / rn[1] : 0.0, rn[1], rn[0] ? 100.0 * rf[0] / rn[0] : 0.0, rn[0]);
+        printf("\n");
     }
     sim_global_shutdown();
     return 0;

@@ -244,17 +244,17 @@ void sim_config_default(sim_config_t *c)
     c->step = 0.001;
     c->onions_per_batch = 8;
     c->blemished_ratio = 0.5;
-    c->batch_window = 30.0;
+    c->batch_window = 42.0;
     c->num_batches = 0;
     c->belt_speed = 0.004;
     c->joint_speed_scale = 1.0;
     c->cartesian_speed = 0.35;
     c->blemish_min_deg = 35.0;
     c->blemish_max_deg = 55.0;
-    c->roll_view_cos = 0.5;
-    c->roll_min_visible = 0.3;
+    c->roll_view_cos = 0.2;
+    c->roll_min_visible = 0.2;
     c->roll_miss_rate = 0.05;
-    c->roll_false_positive_rate = 0.3;
+    c->roll_false_positive_rate = 0.30;
     c->inspect_error_rate = 0.02;
     c->octomap_resolution = 0.01;
     c->octomap_period = 5.0;
@@ -1067,6 +1067,21 @@ static double transit_height(sim_t *s, const double a[3], const double b[3], int
 static void plan_transit(sim_t *s, const double from[3], const double to[3], int held, int track,
                          const double track_off[3])
 {
+    /* A straight line across the arm's own base would leave the reach
+     * (the wrist cannot pass over the shoulder): go round through home. */
+    {
+        const double dx = to[0] - from[0], dy = to[1] - from[1], L2 = dx * dx + dy * dy;
+        double t = L2 > 0 ? ((ARM_BX - from[0]) * dx + (ARM_BY - from[1]) * dy) / L2 : 0.0;
+        t = clampd(t, 0.0, 1.0);
+        if (hypot(from[0] + t * dx - ARM_BX, from[1] + t * dy - ARM_BY) < 0.2 &&
+            hypot(from[0] - HOME_X, from[1] - HOME_Y) > 0.05 && hypot(to[0] - HOME_X, to[1] - HOME_Y) > 0.05) {
+            const double zv = transit_height(s, from, to, held);
+            const double via[3] = {HOME_X, HOME_Y, fmax(zv, fmin(from[2], to[2]))};
+            plan_transit(s, from, via, held, 0, NULL);
+            plan_transit(s, via, to, held, track, track_off);
+            return;
+        }
+    }
     const double zh = transit_height(s, from, to, held);
     if (from[2] < zh - 1e-3)
         plan_move(s, from[0], from[1], zh, 0);
@@ -1535,8 +1550,10 @@ static void arm_control(sim_t *s)
             s->seg_t0 = s->t;
             memcpy(s->seg_p0, s->pref, sizeof s->seg_p0);
             s->seg_roll0 = s->rollref;
-            s->seen_mask = 0;
-            s->next_view_sample = s->t;
+            if (g->sample_views) {
+                s->seen_mask = 0;
+                s->next_view_sample = s->t;
+            }
             if (g->kind == SEG_MOVE) {
                 double p1[3];
                 goal_of(s, g, p1);
