@@ -118,26 +118,66 @@ int ex_effective_prediction(int pred, int32_t id, int list_status, const ex_insp
     return pred;
 }
 
-int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last_prediction,
-                 const ex_inspected_t *in, int *state)
+void ex_focus_set(ex_focus_t *f, int32_t id, int from_list)
 {
-    if (focus < 0)
+    f->id = id;
+    f->last_location = -1;
+    f->last_prediction = -1;
+    f->from_list = id >= 0 && from_list;
+}
+
+void ex_focus_update(ex_focus_t *f, const ex_world_t *w)
+{
+    int k = ex_world_find(w, f->id);
+    if (k >= 0 && w->onions[k].location != EX_LOCATION_GONE) {
+        f->last_location = w->onions[k].location;
+        f->last_prediction = w->onions[k].prediction;
+    }
+}
+
+static int on_belt(int location)
+{
+    return location == OM_ONION_CONVEYOR || location == OM_ONION_PLACED;
+}
+
+int ex_list_status(const ex_world_t *w, const ex_focus_t *f)
+{
+    if (w->list_status == OM_LIST_UNAVAILABLE)
+        return OM_LIST_UNAVAILABLE;
+    int32_t focus = f ? f->id : -1;
+    for (int i = 0; i < w->list_length; ++i) {
+        int k = ex_world_find(w, w->blemished_list[i]);
+        if (w->blemished_list[i] != focus && k >= 0 && on_belt(w->onions[k].location))
+            return OM_LIST_NOT_EMPTY;
+    }
+    if (f && f->from_list) {
+        int k = ex_world_find(w, focus);
+        if (k >= 0 && w->onions[k].location != OM_ONION_IN_BIN &&
+            w->onions[k].location != EX_LOCATION_GONE)
+            return OM_LIST_NOT_EMPTY;
+    }
+    return OM_LIST_EMPTY;
+}
+
+int ex_map_state(const ex_world_t *w, const ex_focus_t *fo, const ex_inspected_t *in, int *state)
+{
+    if (!fo || fo->id < 0)
         return EX_MAP_NO_FOCUS;
     om_state_t f;
-    int k = ex_world_find(w, focus);
+    int k = ex_world_find(w, fo->id);
     if (k >= 0 && w->onions[k].location != EX_LOCATION_GONE) {
         f.onion = w->onions[k].location;
         f.prediction = w->onions[k].prediction;
-    } else if (last_location == OM_ONION_IN_BIN && last_prediction >= 0 &&
-               last_prediction < OM_NUM_PREDICTIONS) {
+    } else if (fo->last_location == OM_ONION_IN_BIN && fo->last_prediction >= 0 &&
+               fo->last_prediction < OM_NUM_PREDICTIONS) {
         f.onion = OM_ONION_IN_BIN;
-        f.prediction = last_prediction;
+        f.prediction = fo->last_prediction;
     } else {
         return EX_MAP_FOCUS_GONE;
     }
     f.gripper = w->gripper;
-    f.list = w->list_status;
-    f.prediction = ex_effective_prediction(f.prediction, focus, f.list, in);
+    f.list = ex_list_status(w, fo);
+    f.prediction = ex_effective_prediction(f.prediction, fo->id, f.list, in);
     int s = om_state_encode(&f);
     if (s < 0)
         return EX_MAP_INCONSISTENT;
@@ -160,12 +200,11 @@ int32_t ex_pick_new_onion(const ex_world_t *w, const ex_inspected_t *in, om_rng_
     return candidates[om_rng_below(rng, (uint32_t)n)];
 }
 
-int32_t ex_next_in_list(const ex_world_t *w)
+int32_t ex_next_in_list(const ex_world_t *w, int32_t exclude)
 {
     for (int i = 0; i < w->list_length; ++i) {
         int k = ex_world_find(w, w->blemished_list[i]);
-        if (k >= 0 && (w->onions[k].location == OM_ONION_CONVEYOR ||
-                       w->onions[k].location == OM_ONION_PLACED))
+        if (w->blemished_list[i] != exclude && k >= 0 && on_belt(w->onions[k].location))
             return w->blemished_list[i];
     }
     return -1;

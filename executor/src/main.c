@@ -80,6 +80,7 @@ typedef struct options {
     double model_timeout;
     double idle_timeout;
     int max_interruptions;
+    int max_failures;
     int64_t demo_id_base;
     int verbose;
 } options_t;
@@ -120,8 +121,7 @@ typedef struct executor {
     ex_outcome_t outcome;
 
     /* focus and recording */
-    int32_t focus;
-    int focus_loc, focus_pred;
+    ex_focus_t focus;
     ex_demo_t demo;
     int demo_active;
     ex_inspected_t inspected; /* onions judged by close inspection */
@@ -134,6 +134,8 @@ typedef struct executor {
     int64_t last_status_us;
     int64_t next_command_id;
     int64_t next_demo_id;
+    int consecutive_failures;
+    int64_t done_seen_us; /* when the world first showed the pending command done */
     int64_t steps, commands_sent, results_timed_out, results_failed, retries;
     int64_t inadmissible_actions, onions_vanished, sim_restarts, demonstrations_published;
     int64_t models_rejected, messages_rejected, unmodelled, resyncs, demonstrations_dropped;
@@ -422,9 +424,16 @@ static int cond_result_or_idle(executor_t *st, const void *arg)
         return 1;
     /* A lost ARM_RESULT: the world says our command finished. Two newer
      * states are required so that one published just before the command was
-     * taken cannot be mistaken for its end. */
-    return st->world_count > *sent_count + 1 && !st->world.arm_busy &&
-           st->world.active_command_id == st->pending_id;
+     * taken cannot be mistaken for its end, and the result gets a grace
+     * period in case it is merely behind the world state. */
+    if (st->world_count > *sent_count + 1 && !st->world.arm_busy &&
+        st->world.active_command_id == st->pending_id) {
+        int64_t t = now_us();
+        if (st->done_seen_us == 0)
+            st->done_seen_us = t;
+        return t - st->done_seen_us > 500000;
+    }
+    return 0;
 }
 
 static int cond_run_changed(executor_t *st, const void *arg)
@@ -488,7 +497,7 @@ static int reset_sim(executor_t *st, int64_t seed)
         if (r == W_OK) {
             if (st->opt.sim_speed >= 0)
                 send_control(st, MEMTIRL_SIM_CONTROL_T_COMMAND_SET_SPEED, 0, st->opt.sim_speed);
-            st->focus = -1;
+            ex_focus_set(&st->focus, -1, 0);
             st->demo_active = 0;
             return W_OK;
         }
@@ -561,24 +570,18 @@ static int step_from_wait(int w)
     }
 }
 
-static void remember_focus(executor_t *st)
-{
-    int k = ex_world_find(&st->world, st->focus);
-    if (k >= 0 && st->world.onions[k].location != EX_LOCATION_GONE) {
-        st->focus_loc = st->world.onions[k].location;
-        st->focus_pred = st->world.onions[k].prediction;
-    }
-}
-
 /* Chooses a new onion in focus without acting (episode start, lost focus). */
 static int refocus(executor_t *st)
 {
-    st->focus = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
-    if (st->focus < 0)
-        st->focus = ex_next_in_list(&st->world);
-    st->focus_loc = st->focus_pred = -1;
-    remember_focus(st);
-    return st->focus >= 0 ? 0 : -1;
+    int32_t id = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
+    int from_list = 0;
+    if (id < 0) {
+        id = ex_next_in_list(&st->world, -1);
+        from_list = 1;
+    }
+    ex_focus_set(&st->focus, id, from_list);
+    ex_focus_update(&st->focus, &st->world);
+    return id >= 0 ? 0 : -1;
 }
 
 /* Waits until a claim can find an onion, i.e. for the next batch. Never
@@ -611,17 +614,17 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
             return STEP_IDLE;
     }
     int s;
-    int m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &st->inspected, &s);
+    int m = ex_map_state(&st->world, &st->focus, &st->inspected, &s);
     if (m != EX_MAP_OK) {
         if (m == EX_MAP_FOCUS_GONE)
             st->onions_vanished++;
         if (m == EX_MAP_INCONSISTENT)
-            report(st, "world state is no MDP state (focus %d)", st->focus);
+            report(st, "world state is no MDP state (focus %d)", st->focus.id);
         if (st->demo_active)
             resync(st);
         if (refocus(st) != 0)
             return idle_for_onions(st, target_batches);
-        m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &st->inspected, &s);
+        m = ex_map_state(&st->world, &st->focus, &st->inspected, &s);
         if (m != EX_MAP_OK) {
             /* wait for a newer world rather than spin on an inconsistent one */
             int64_t c = st->world_count;
@@ -647,12 +650,16 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         report(st, "policy action %d not admissible in %s; took %s", b->policy[s],
                om_state_name(s, name, sizeof name) ? name : "?", om_action_name(a));
     }
+    om_state_t f;
+    om_state_decode(s, &f);
     int32_t claimed = -1;
+    int claimed_from_list = 0;
     if (a == OM_ACT_CLAIM_NEW_ONION ||
-        (a == OM_ACT_CLAIM_NEXT_IN_LIST && st->world.list_status != OM_LIST_NOT_EMPTY)) {
+        (a == OM_ACT_CLAIM_NEXT_IN_LIST && f.list != OM_LIST_NOT_EMPTY)) {
         claimed = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
     } else if (a == OM_ACT_CLAIM_NEXT_IN_LIST) {
-        claimed = ex_next_in_list(&st->world);
+        claimed = ex_next_in_list(&st->world, st->focus.id);
+        claimed_from_list = 1;
     }
     if ((a == OM_ACT_CLAIM_NEW_ONION || a == OM_ACT_CLAIM_NEXT_IN_LIST) && claimed < 0)
         return idle_for_onions(st, target_batches);
@@ -665,9 +672,10 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         c.seq = st->command_seq++;
         c.command_id = st->next_command_id++;
         c.action = (int8_t)a;
-        c.target_onion = ex_command_target(a, st->focus, claimed);
+        c.target_onion = ex_command_target(a, st->focus.id, claimed);
         st->pending_id = c.command_id;
         st->have_result = 0;
+        st->done_seen_us = 0;
         int64_t sent_count = st->world_count;
         memtirl_arm_command_t_publish(st->lcm, "ARM_COMMAND", &c);
         st->commands_sent++;
@@ -706,6 +714,7 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
             if (st->result_status == MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE)
                 st->onions_vanished++;
         }
+        st->consecutive_failures = result_ok ? 0 : st->consecutive_failures + 1;
         break;
     }
     st->pending_id = -1;
@@ -724,34 +733,29 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
     }
 
     if (result_ok && (a == OM_ACT_CLAIM_NEW_ONION || a == OM_ACT_CLAIM_NEXT_IN_LIST)) {
-        st->focus = claimed;
-        st->focus_loc = st->focus_pred = -1;
+        ex_focus_set(&st->focus, claimed, claimed_from_list);
     } else if (result_ok && a == OM_ACT_INSPECT_AFTER_PICKING) {
-        ex_inspected_add(&st->inspected, st->focus);
+        ex_inspected_add(&st->inspected, st->focus.id);
     } else if (result_ok && a == OM_ACT_INSPECT_WITHOUT_PICKING) {
         /* The MDP's roll moves the focus to the first onion it lists, or to
          * an onion it left unknown when it found no blemish. */
-        int32_t next = ex_next_in_list(&st->world);
-        if (next < 0)
-            next = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
-        if (next >= 0) {
-            st->focus = next;
-            st->focus_loc = st->focus_pred = -1;
-        }
+        int32_t next = ex_next_in_list(&st->world, -1);
+        if (next >= 0)
+            ex_focus_set(&st->focus, next, 1);
+        else if ((next = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target)) >= 0)
+            ex_focus_set(&st->focus, next, 0);
     }
     int s2;
-    m = ex_map_state(&st->world, st->focus, st->focus_loc, st->focus_pred, &st->inspected, &s2);
+    m = ex_map_state(&st->world, &st->focus, &st->inspected, &s2);
     if (m != EX_MAP_OK) {
         if (m == EX_MAP_FOCUS_GONE)
             st->onions_vanished++;
         resync(st);
         return STEP_BREAK;
     }
-    om_state_t f;
-    om_state_decode(s, &f);
     if (a == OM_ACT_PICK && f.onion == OM_ONION_PLACED && result_ok)
         st->outcome.pick_place_cycles++;
-    remember_focus(st);
+    ex_focus_update(&st->focus, &st->world);
     if (ex_demo_append(&st->demo, a, s2) != 0) {
         char n1[96], n2[96];
         st->unmodelled++;
@@ -761,6 +765,16 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         return STEP_BREAK;
     }
     st->steps++;
+    if (st->consecutive_failures >= st->opt.max_failures) {
+        /* A deterministic policy in an unchanged state repeats the failing
+         * action; end the segment and let the next batch change the world. */
+        report(st, "%s failed %d times in a row: waiting for the next batch", om_action_name(a),
+               st->consecutive_failures);
+        st->consecutive_failures = 0;
+        resync(st);
+        int r = idle_for_onions(st, target_batches);
+        return r == STEP_IDLE ? STEP_BREAK : r;
+    }
     return STEP_OK;
 }
 
@@ -771,7 +785,7 @@ static int recover(executor_t *st, int why)
 {
     if (st->demo_active)
         resync(st);
-    st->focus = -1;
+    ex_focus_set(&st->focus, -1, 0);
     if (why == STEP_SIM_LOST) {
         if (wait_for_sim(st, st->opt.recover_timeout) != W_OK)
             return g_stop ? EXIT_DONE : EXIT_SIM;
@@ -941,7 +955,7 @@ static void usage(FILE *f)
 "                         SIGINT/SIGTERM)\n"
 "  --steps N              expert: steps per demonstration (default 50, at most 1000)\n"
 "  --min-steps N          expert: shortest segment published when the world breaks an\n"
-"                         episode early (default 10); shorter ones are dropped\n"
+"                         episode early (default 4); shorter ones are dropped\n"
 "  --batches N            evaluate: simulator batches per behaviour (default 3)\n"
 "  --seed N               seed of targets, behaviour switching and the simulator reset\n"
 "                         (default 1)\n"
@@ -958,6 +972,8 @@ static void usage(FILE *f)
 "  --model-timeout S      wall seconds to wait for a LEARNED_MODEL (default 60)\n"
 "  --idle-timeout S       wall seconds to wait for an onion to claim (default 120)\n"
 "  --max-interruptions N  simulator losses or restarts tolerated (default 5)\n"
+"  --max-failures N       consecutive failed actions before the segment ends and the\n"
+"                         executor waits for the next batch (default 10)\n"
 "  --demo-id-base N       first demo_id (default: wall-clock microseconds at start)\n"
 "  --verbose              log every demonstration, batch and failed command\n"
 "  --help                 this text\n"
@@ -1002,7 +1018,7 @@ static int parse_options(int argc, char **argv, options_t *o)
 {
     enum { O_MODEL = 256, O_EXPERTS, O_EPISODES, O_STEPS, O_MIN_STEPS, O_BATCHES, O_SEED,
            O_NO_RESET, O_SIM_SPEED, O_RESULT_TO, O_WORLD_TO, O_SIM_TO, O_STARTUP_TO,
-           O_RECOVER_TO, O_MODEL_TO, O_IDLE_TO, O_MAX_INT, O_DEMO_BASE, O_LCM, O_MODE };
+           O_RECOVER_TO, O_MODEL_TO, O_IDLE_TO, O_MAX_INT, O_MAX_FAIL, O_DEMO_BASE, O_LCM, O_MODE };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},
         {"verbose", no_argument, NULL, 'v'},
@@ -1025,6 +1041,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         {"model-timeout", required_argument, NULL, O_MODEL_TO},
         {"idle-timeout", required_argument, NULL, O_IDLE_TO},
         {"max-interruptions", required_argument, NULL, O_MAX_INT},
+        {"max-failures", required_argument, NULL, O_MAX_FAIL},
         {"demo-id-base", required_argument, NULL, O_DEMO_BASE},
         {NULL, 0, NULL, 0}};
     int c, bad = 0;
@@ -1066,6 +1083,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         case O_MODEL_TO: bad |= parse_double(a, 0.01, &o->model_timeout); break;
         case O_IDLE_TO: bad |= parse_double(a, 0.01, &o->idle_timeout); break;
         case O_MAX_INT: bad |= parse_int(a, 0, 1000000, &o->max_interruptions); break;
+        case O_MAX_FAIL: bad |= parse_int(a, 1, 1000000, &o->max_failures); break;
         case O_DEMO_BASE: {
             char *end;
             errno = 0;
@@ -1132,7 +1150,7 @@ int main(int argc, char **argv)
     o->mode = MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT;
     o->episodes = 10;
     o->steps = 50;
-    o->min_steps = 10;
+    o->min_steps = 4;
     o->batches = 3;
     o->seed = 1;
     o->reset_expert = 1;
@@ -1145,13 +1163,14 @@ int main(int argc, char **argv)
     o->model_timeout = 60;
     o->idle_timeout = 120;
     o->max_interruptions = 5;
+    o->max_failures = 10;
     o->demo_id_base = -1;
     if (parse_options(argc, argv, o) != 0)
         return EXIT_USAGE;
 
     st.start_us = now_us();
     st.behaviour = -1;
-    st.focus = -1;
+    ex_focus_set(&st.focus, -1, 0);
     st.pending_id = -1;
     st.next_command_id = wall_us(); /* distinct from any earlier executor's ids */
     st.next_demo_id = o->demo_id_base >= 0 ? o->demo_id_base : wall_us();

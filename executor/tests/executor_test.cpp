@@ -58,6 +58,20 @@ int state_of(int onion, int pred, int gripper, int list)
     return om_state_encode(&f);
 }
 
+ex_focus_t F(int32_t id, int loc = -1, int pred = -1, int from_list = 0)
+{
+    ex_focus_t f;
+    ex_focus_set(&f, id, from_list);
+    f.last_location = loc;
+    f.last_prediction = pred;
+    return f;
+}
+
+int map(const ex_world_t &w, ex_focus_t f, const ex_inspected_t *in, int *s)
+{
+    return ex_map_state(&w, &f, in, s);
+}
+
 // A learned model with arrays owned by the fixture.
 struct ModelMsg {
     std::vector<std::vector<int8_t>> policies;
@@ -199,12 +213,12 @@ TEST(MapState, TakesOnionFactorsFromTheFocusAndTheRestFromTheWorld)
     wm.m.list_status = OM_LIST_UNAVAILABLE;
     ex_world_t w = wm.world();
     int s = -1;
-    ASSERT_EQ(ex_map_state(&w, 2, -1, -1, nullptr, &s), EX_MAP_OK);
+    ASSERT_EQ(map(w, F(2, -1, -1), nullptr, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_IN_FRONT, OM_PRED_BLEMISHED, OM_GRIPPER_IN_FRONT, OM_LIST_UNAVAILABLE));
-    ASSERT_EQ(ex_map_state(&w, 3, -1, -1, nullptr, &s), EX_MAP_OK);
+    ASSERT_EQ(map(w, F(3, -1, -1), nullptr, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_PLACED, OM_PRED_UNBLEMISHED, OM_GRIPPER_IN_FRONT, OM_LIST_UNAVAILABLE));
-    EXPECT_EQ(ex_map_state(&w, -1, -1, -1, nullptr, &s), EX_MAP_NO_FOCUS);
-    EXPECT_EQ(ex_map_state(&w, 9, -1, -1, nullptr, &s), EX_MAP_FOCUS_GONE);
+    EXPECT_EQ(map(w, F(-1, -1, -1), nullptr, &s), EX_MAP_NO_FOCUS);
+    EXPECT_EQ(map(w, F(9, -1, -1), nullptr, &s), EX_MAP_FOCUS_GONE);
 }
 
 TEST(MapState, HeldOnionWithGripperElsewhereIsInconsistent)
@@ -215,7 +229,7 @@ TEST(MapState, HeldOnionWithGripperElsewhereIsInconsistent)
     wm.m.held_onion = 2;
     ex_world_t w = wm.world();
     int s;
-    EXPECT_EQ(ex_map_state(&w, 2, -1, -1, nullptr, &s), EX_MAP_INCONSISTENT);
+    EXPECT_EQ(map(w, F(2, -1, -1), nullptr, &s), EX_MAP_INCONSISTENT);
 }
 
 TEST(MapState, AnOnionThatLeftFromTheBinStaysInTheBin)
@@ -226,11 +240,11 @@ TEST(MapState, AnOnionThatLeftFromTheBinStaysInTheBin)
     wm.m.gripper_location = OM_GRIPPER_BIN;
     ex_world_t w = wm.world();
     int s;
-    ASSERT_EQ(ex_map_state(&w, 5, OM_ONION_IN_BIN, OM_PRED_BLEMISHED, nullptr, &s), EX_MAP_OK);
+    ASSERT_EQ(map(w, F(5, OM_ONION_IN_BIN, OM_PRED_BLEMISHED), nullptr, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_IN_BIN, OM_PRED_BLEMISHED, OM_GRIPPER_BIN, OM_LIST_UNAVAILABLE));
     // gone from the conveyor: vanished, the MDP cannot say where it is
-    EXPECT_EQ(ex_map_state(&w, 8, OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, nullptr, &s), EX_MAP_FOCUS_GONE);
-    EXPECT_EQ(ex_map_state(&w, 5, -1, -1, nullptr, &s), EX_MAP_FOCUS_GONE);
+    EXPECT_EQ(map(w, F(8, OM_ONION_CONVEYOR, OM_PRED_BLEMISHED), nullptr, &s), EX_MAP_FOCUS_GONE);
+    EXPECT_EQ(map(w, F(5, -1, -1), nullptr, &s), EX_MAP_FOCUS_GONE);
 }
 
 TEST(Targets, ClaimNewOnionPicksOnlyUnpredictedConveyorOnionsUniformly)
@@ -269,7 +283,7 @@ TEST(Targets, NoCandidateGivesMinusOne)
     om_rng_t rng;
     om_rng_seed(&rng, 1);
     EXPECT_EQ(ex_pick_new_onion(&w, nullptr, &rng), -1);
-    EXPECT_EQ(ex_next_in_list(&w), -1);
+    EXPECT_EQ(ex_next_in_list(&w, -1), -1);
 }
 
 TEST(Targets, ClaimNextInListTakesTheFirstListedOnionStillOnTheBelt)
@@ -281,7 +295,8 @@ TEST(Targets, ClaimNextInListTakesTheFirstListedOnionStillOnTheBelt)
     wm.list = {1, 3, 2};
     wm.m.list_status = OM_LIST_NOT_EMPTY;
     ex_world_t w = wm.world();
-    EXPECT_EQ(ex_next_in_list(&w), 3);
+    EXPECT_EQ(ex_next_in_list(&w, -1), 3);
+    EXPECT_EQ(ex_next_in_list(&w, 3), 2); // the focus is not claimed again
 }
 
 TEST(Targets, CommandTargets)
@@ -604,9 +619,9 @@ TEST(RollPredictions, AreForgottenWithTheirList)
     ex_inspected_add(&in, 4);
     EXPECT_EQ(in.count, 2);
     int s;
-    ASSERT_EQ(ex_map_state(&w, 1, -1, -1, &in, &s), EX_MAP_OK);
+    ASSERT_EQ(map(w, F(1, -1, -1), &in, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_UNKNOWN, OM_GRIPPER_HOME, OM_LIST_UNAVAILABLE));
-    ASSERT_EQ(ex_map_state(&w, 4, -1, -1, &in, &s), EX_MAP_OK);
+    ASSERT_EQ(map(w, F(4, -1, -1), &in, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, OM_GRIPPER_HOME, OM_LIST_UNAVAILABLE));
     om_rng_t rng;
     om_rng_seed(&rng, 2);
@@ -618,7 +633,7 @@ TEST(RollPredictions, AreForgottenWithTheirList)
     wm.m.list_status = OM_LIST_NOT_EMPTY;
     wm.list = {1};
     w = wm.world();
-    ASSERT_EQ(ex_map_state(&w, 1, -1, -1, &in, &s), EX_MAP_OK);
+    ASSERT_EQ(map(w, F(1, -1, -1, 1), &in, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, OM_GRIPPER_HOME, OM_LIST_NOT_EMPTY));
 }
 
@@ -631,4 +646,66 @@ TEST(RollPredictions, TheInspectedRingIsBounded)
     EXPECT_EQ(in.count, EX_MAX_INSPECTED);
     EXPECT_TRUE(ex_inspected_has(&in, 3 * EX_MAX_INSPECTED - 1));
     EXPECT_FALSE(ex_inspected_has(&in, 0));
+}
+
+TEST(ListStatus, TheFocusFromTheListKeepsItNotEmptyUntilBinned)
+{
+    // after a roll listing only onion 1, which the MDP puts in focus
+    WorldMsg wm;
+    wm.add(1, OM_ONION_CONVEYOR, OM_PRED_BLEMISHED);
+    wm.add(2, OM_ONION_CONVEYOR, OM_PRED_UNBLEMISHED);
+    wm.m.list_status = OM_LIST_NOT_EMPTY;
+    wm.list = {1};
+    ex_world_t w = wm.world();
+    ex_focus_t f = F(1, -1, -1, 1);
+    EXPECT_EQ(ex_list_status(&w, &f), OM_LIST_NOT_EMPTY);
+    // picked: the simulator may drop it from its list and call the list empty
+    wm.onions[0].location = OM_ONION_HOME;
+    wm.m.held_onion = 1;
+    wm.m.gripper_location = OM_GRIPPER_HOME;
+    wm.list.clear();
+    wm.m.list_status = OM_LIST_EMPTY;
+    w = wm.world();
+    EXPECT_EQ(ex_list_status(&w, &f), OM_LIST_NOT_EMPTY);
+    int s;
+    ASSERT_EQ(ex_map_state(&w, &f, nullptr, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_HOME, OM_PRED_BLEMISHED, OM_GRIPPER_HOME, OM_LIST_NOT_EMPTY));
+    // binned: nothing else listed, so empty
+    wm.onions[0].location = OM_ONION_IN_BIN;
+    wm.m.held_onion = -1;
+    wm.m.gripper_location = OM_GRIPPER_BIN;
+    w = wm.world();
+    EXPECT_EQ(ex_list_status(&w, &f), OM_LIST_EMPTY);
+    // a focus not from the list does not count; other listed onions do
+    ex_focus_t g = F(2);
+    wm.onions[0].location = OM_ONION_CONVEYOR;
+    wm.list = {1};
+    w = wm.world();
+    EXPECT_EQ(ex_list_status(&w, &g), OM_LIST_NOT_EMPTY);
+    wm.list.clear();
+    w = wm.world();
+    EXPECT_EQ(ex_list_status(&w, &g), OM_LIST_EMPTY);
+    wm.m.list_status = OM_LIST_UNAVAILABLE;
+    w = wm.world();
+    EXPECT_EQ(ex_list_status(&w, &f), OM_LIST_UNAVAILABLE);
+}
+
+TEST(Focus, UpdateRemembersTheLastSighting)
+{
+    WorldMsg wm;
+    wm.add(4, OM_ONION_IN_BIN, OM_PRED_BLEMISHED);
+    ex_world_t w = wm.world();
+    ex_focus_t f = F(4);
+    ex_focus_update(&f, &w);
+    EXPECT_EQ(f.last_location, OM_ONION_IN_BIN);
+    EXPECT_EQ(f.last_prediction, OM_PRED_BLEMISHED);
+    WorldMsg next; // the batch ended: onion 4 is gone
+    next.add(9, OM_ONION_CONVEYOR, OM_PRED_UNKNOWN);
+    next.m.gripper_location = OM_GRIPPER_BIN;
+    w = next.world();
+    ex_focus_update(&f, &w);
+    EXPECT_EQ(f.last_location, OM_ONION_IN_BIN);
+    int s;
+    ASSERT_EQ(ex_map_state(&w, &f, nullptr, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_IN_BIN, OM_PRED_BLEMISHED, OM_GRIPPER_BIN, OM_LIST_UNAVAILABLE));
 }

@@ -91,6 +91,30 @@ int ex_inspected_has(const ex_inspected_t *in, int32_t id);
  */
 int ex_effective_prediction(int pred, int32_t id, int list_status, const ex_inspected_t *in);
 
+/** The onion in focus, as the executor tracks it between world states. */
+typedef struct ex_focus {
+    int32_t id;          /* onion id, -1 none */
+    int last_location;   /* last location seen (onion_t.LOCATION_*), -1 unknown */
+    int last_prediction; /* last reported prediction, -1 unknown */
+    int from_list;       /* 1 if it came from a roll's list (roll or ClaimNextInList) */
+} ex_focus_t;
+
+/** Focus on onion @p id with nothing known yet. */
+void ex_focus_set(ex_focus_t *f, int32_t id, int from_list);
+
+/** Records the focus's location and prediction from @p w, if it is there. */
+void ex_focus_update(ex_focus_t *f, const ex_world_t *w);
+
+/**
+ * The MDP's list factor. UNAVAILABLE when the world has no list; otherwise
+ * NOT_EMPTY while a listed onion other than the focus is on the belt or the
+ * focus came from the list and is not yet in the bin, else EMPTY. The MDP's
+ * roll makes the head of its list the onion in focus without a claim, so the
+ * focus is counted here rather than through the simulator's own notion of
+ * the claimed list onion.
+ */
+int ex_list_status(const ex_world_t *w, const ex_focus_t *f);
+
 /* Results of ex_map_state(). */
 enum ex_map_status {
     EX_MAP_OK = 0,
@@ -101,15 +125,14 @@ enum ex_map_status {
 
 /**
  * Maps the world to the MDP state of the onion in focus: onion location and
- * prediction from that onion's entry, gripper and list status from the world.
- * An onion that has left the world after it went into the bin is still in
- * the bin for the MDP (the bin is absorbing until the next claim), so the
- * caller passes the focus's last known location and prediction in
- * @p last_location and @p last_prediction (-1 if unknown).
+ * prediction from that onion's entry (prediction through
+ * ex_effective_prediction()), gripper from the world, list through
+ * ex_list_status(). An onion that has left the world after it went into the
+ * bin is still in the bin for the MDP (the bin is absorbing until the next
+ * claim), using the focus's last known location and prediction.
  * Returns EX_MAP_OK and writes @p state, or a negative enum ex_map_status.
  */
-int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last_prediction,
-                 const ex_inspected_t *in, int *state);
+int ex_map_state(const ex_world_t *w, const ex_focus_t *f, const ex_inspected_t *in, int *state);
 
 /**
  * Target of ClaimNewOnion (and of ClaimNextInList on an empty list): an onion
@@ -119,8 +142,9 @@ int ex_map_state(const ex_world_t *w, int32_t focus, int last_location, int last
  */
 int32_t ex_pick_new_onion(const ex_world_t *w, const ex_inspected_t *in, om_rng_t *rng);
 
-/** Target of ClaimNextInList: the first listed onion still on the conveyor, or -1. */
-int32_t ex_next_in_list(const ex_world_t *w);
+/** Target of ClaimNextInList: the first listed onion still on the belt other
+ *  than @p exclude (the onion in focus), or -1. */
+int32_t ex_next_in_list(const ex_world_t *w, int32_t exclude);
 
 /**
  * The onion an action acts on, as sent in arm_command_t.target_onion:
