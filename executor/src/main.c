@@ -463,8 +463,13 @@ static int wait_for_sim(executor_t *st, double timeout_s)
 {
     int8_t saved = st->state;
     st->state = MEMTIRL_EXECUTOR_STATUS_T_STATE_WAITING;
-    st->restart_pending = 0;
-    int r = pump_until(st, cond_have_world, NULL, timeout_s);
+    int64_t deadline = now_us() + (int64_t)(timeout_s * 1e6);
+    int r;
+    do {
+        /* the simulator coming back with a new run is what we wait for */
+        st->restart_pending = 0;
+        r = pump_until(st, cond_have_world, NULL, (deadline - now_us()) / 1e6);
+    } while (r == W_RESTART);
     st->restart_pending = 0;
     st->state = saved;
     return r;
