@@ -134,11 +134,13 @@ static void pick_inspect_place(driver_t *d)
 static void roll_pick_place(driver_t *d)
 {
     while (!sim_finished(d->sim)) {
+        const int32_t rolled_in = sim_batch_id(d->sim);
         int st = run(d, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1, NULL);
         if (st < 0)
             break;
         if (st != MEMTIRL_ARM_RESULT_T_STATUS_OK) {
-            idle_to_next_batch(d);
+            if (sim_batch_id(d->sim) == rolled_in) /* else: cut by the batch end, start over */
+                idle_to_next_batch(d);
             continue;
         }
         const int32_t batch = sim_batch_id(d->sim);

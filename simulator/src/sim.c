@@ -143,6 +143,7 @@ typedef struct arm {
 struct sim {
     sim_config_t cfg;
     om_rng_t rng;
+    unsigned long ode_seed; /* ODE's global dRand state, owned per world */
     int64_t run_id;
     double t;
     int64_t steps;
@@ -626,6 +627,7 @@ static int build_world(sim_t *s, uint64_t seed)
 {
     destroy_world(s);
     om_rng_seed(&s->rng, seed);
+    s->ode_seed = (unsigned long)(om_rng_next(&s->rng) & 0xffffffffu);
     s->cfg.seed = seed;
     s->t = 0.0;
     s->steps = 0;
@@ -1260,14 +1262,18 @@ int sim_command(sim_t *s, int64_t id, int action, int32_t target, memtirl_arm_re
     case MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION: {
         if (held)
             ANSWER(MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND, "holding an onion");
-        if (!o) { /* choose: the most downstream unjudged onion on the belt */
-            double bx = -1e9;
+        if (!o) {
+            /* Choose the most downstream onion never claimed, preferring
+             * those no camera has judged yet. */
+            double best = -1e9;
             for (int i = 0; i < s->nonions; ++i) {
                 onion_t *c = &s->onions[i];
-                if (c->alive && c->location == MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR &&
-                    c->prediction == MEMTIRL_ONION_T_PREDICTION_UNKNOWN && !c->claimed &&
-                    dBodyGetPosition(c->body)[0] > bx) {
-                    bx = dBodyGetPosition(c->body)[0];
+                if (!c->alive || c->location != MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR || c->claimed)
+                    continue;
+                const double score = dBodyGetPosition(c->body)[0] +
+                                     (c->prediction == MEMTIRL_ONION_T_PREDICTION_UNKNOWN ? 10.0 : 0.0);
+                if (score > best) {
+                    best = score;
                     o = c;
                 }
             }
@@ -1741,7 +1747,12 @@ int sim_step(sim_t *s)
     s->arm_hit = 0;
     dSpaceCollide(s->space, s, near_cb);
     arm_control(s);
+    /* QuickStep shuffles constraint rows with ODE's global generator: give
+     * every world its own stream so that a seed fixes the run even with
+     * several worlds in one process. */
+    dRandSetSeed(s->ode_seed);
     dWorldQuickStep(s->world, s->cfg.step);
+    s->ode_seed = dRandGetSeed();
     dJointGroupEmpty(s->contacts);
     for (int i = 0; i < s->nonions; ++i) {
         onion_t *o = &s->onions[i];

@@ -1,2 +1,437 @@
+// Unit tests of the simulator library: physics, macro-actions, sensing,
+// the workspace map and robustness, all in process.
 #include <gtest/gtest.h>
-TEST(X,Y){}
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "memtirl/sim/octomap_c.h"
+#include "memtirl/sim/sim.h"
+
+namespace {
+
+struct OdeEnv : ::testing::Environment {
+    void SetUp() override { ASSERT_EQ(sim_global_init(), 0); }
+    void TearDown() override { sim_global_shutdown(); }
+};
+const auto *const kEnv = ::testing::AddGlobalTestEnvironment(new OdeEnv);
+
+struct SimPtr {
+    explicit SimPtr(const sim_config_t &c) : s(sim_create(&c)) {}
+    ~SimPtr() { sim_destroy(s); }
+    SimPtr(const SimPtr &) = delete;
+    SimPtr &operator=(const SimPtr &) = delete;
+    sim_t *s;
+};
+
+sim_config_t config(uint64_t seed = 7)
+{
+    sim_config_t c;
+    sim_config_default(&c);
+    c.seed = seed;
+    c.batch_window = 300.0; // long enough that no test is cut by a batch end
+    return c;
+}
+
+int64_t g_id = 1;
+
+// Runs one macro-action to its end and returns the result.
+memtirl_arm_result_t run(sim_t *s, int action, int32_t target, double max_s = 120.0)
+{
+    memtirl_arm_result_t r;
+    std::memset(&r, 0, sizeof r);
+    if (sim_command(s, g_id++, action, target, &r) == 1)
+        return r;
+    const double t_end = sim_time(s) + max_s;
+    while (sim_time(s) < t_end) {
+        if (sim_step(s) & SIM_EV_RESULT)
+            return *sim_last_result(s);
+    }
+    ADD_FAILURE() << "no result within " << max_s << " s";
+    return r;
+}
+
+void steps(sim_t *s, double seconds)
+{
+    const double t_end = sim_time(s) + seconds;
+    while (sim_time(s) < t_end)
+        sim_step(s);
+}
+
+std::vector<int32_t> ids(sim_t *s)
+{
+    int32_t buf[SIM_MAX_ONIONS_PER_BATCH];
+    const int n = sim_onion_ids(s, buf, SIM_MAX_ONIONS_PER_BATCH);
+    return std::vector<int32_t>(buf, buf + n);
+}
+
+const memtirl_onion_t *onion_in(const memtirl_world_state_t &ws, int32_t id)
+{
+    for (int i = 0; i < ws.num_onions; ++i)
+        if (ws.onions[i].id == id)
+            return &ws.onions[i];
+    return nullptr;
+}
+
+constexpr int OK = MEMTIRL_ARM_RESULT_T_STATUS_OK;
+
+} // namespace
+
+TEST(Kinematics, InverseThenForwardIsIdentity)
+{
+    const double pts[][3] = {{0.0, -0.30, 1.15}, {0.2, 0.07, 0.875}, {-0.3, -0.08, 0.9}, {0.3, -0.55, 1.15}};
+    for (const auto &p : pts) {
+        double q[5], back[3];
+        ASSERT_EQ(sim_arm_ik(p, 0.3, q), 0);
+        sim_arm_fk(q, back);
+        for (int k = 0; k < 3; ++k)
+            EXPECT_NEAR(back[k], p[k], 1e-9);
+    }
+    const double far[3] = {0.55, 0.20, 0.875};
+    double q[5];
+    EXPECT_EQ(sim_arm_ik(far, 0.0, q), -1);
+}
+
+TEST(Physics, OnionOnBeltMovesAtBeltSpeed)
+{
+    for (int sleep = 0; sleep <= 1; ++sleep) {
+        sim_config_t c = config();
+        c.sleep_resting_onions = sleep;
+        SimPtr sim(c);
+        ASSERT_NE(sim.s, nullptr);
+        steps(sim.s, 1.0); // settle
+        const auto id = ids(sim.s).at(0);
+        double p0[3], p1[3], v[3];
+        ASSERT_EQ(sim_onion_pose(sim.s, id, p0, nullptr, nullptr), 0);
+        steps(sim.s, 5.0);
+        ASSERT_EQ(sim_onion_pose(sim.s, id, p1, nullptr, v), 0);
+        const double speed = (p1[0] - p0[0]) / 5.0;
+        EXPECT_NEAR(speed, c.belt_speed, 0.05 * c.belt_speed) << "sleep " << sleep;
+        EXPECT_NEAR(p1[1], p0[1], 1e-4);
+        EXPECT_NEAR(p1[2], SIM_BELT_TOP + SIM_ONION_RADIUS, 2e-3);
+    }
+}
+
+TEST(Physics, SameSeedSameTrajectories)
+{
+    sim_config_t c = config(42);
+    SimPtr a(c), b(c);
+    ASSERT_NE(a.s, nullptr);
+    ASSERT_NE(b.s, nullptr);
+    for (sim_t *s : {a.s, b.s}) {
+        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
+        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, -1).status, OK);
+        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, -1).status, OK);
+        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1).status, OK);
+        steps(s, 2.0);
+    }
+    ASSERT_DOUBLE_EQ(sim_time(a.s), sim_time(b.s));
+    const auto ia = ids(a.s), ib = ids(b.s);
+    ASSERT_EQ(ia, ib);
+    for (auto id : ia) {
+        double pa[3], pb[3], qa[4], qb[4];
+        ASSERT_EQ(sim_onion_pose(a.s, id, pa, qa, nullptr), 0);
+        ASSERT_EQ(sim_onion_pose(b.s, id, pb, qb, nullptr), 0);
+        for (int k = 0; k < 3; ++k)
+            EXPECT_NEAR(pa[k], pb[k], 1e-9);
+        for (int k = 0; k < 4; ++k)
+            EXPECT_NEAR(qa[k], qb[k], 1e-9);
+    }
+    // A different seed gives a different world.
+    SimPtr d(config(43));
+    double pa[3], pd[3];
+    sim_onion_pose(a.s, ia[0], pa, nullptr, nullptr);
+    sim_onion_pose(d.s, ids(d.s)[0], pd, nullptr, nullptr);
+    EXPECT_GT(std::fabs(pa[1] - pd[1]) + std::fabs(pa[0] - pd[0]), 1e-6);
+}
+
+TEST(MacroActions, PickInspectPlaceAndBin)
+{
+    SimPtr sim(config());
+    sim_t *s = sim.s;
+    const int32_t id = ids(s).at(3);
+    auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id);
+    ASSERT_EQ(r.status, OK) << r.detail;
+    EXPECT_EQ(r.target_onion, id);
+    EXPECT_GT(r.duration, 1.0);
+    memtirl_world_state_t ws;
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.held_onion, id);
+    EXPECT_EQ(ws.gripper_location, MEMTIRL_WORLD_STATE_T_GRIPPER_HOME);
+    EXPECT_EQ(onion_in(ws, id)->location, MEMTIRL_ONION_T_LOCATION_HELD_HOME);
+    // The onion really is in the gripper, above the belt.
+    double p[3], g[3];
+    sim_onion_pose(s, id, p, nullptr, nullptr);
+    sim_gripper_position(s, g);
+    EXPECT_LT(std::hypot(p[0] - g[0], p[1] - g[1]), 0.01);
+    EXPECT_GT(p[2], SIM_BELT_TOP + 0.2);
+
+    r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_AFTER_PICKING, -1);
+    ASSERT_EQ(r.status, OK) << r.detail;
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.gripper_location, MEMTIRL_WORLD_STATE_T_GRIPPER_IN_FRONT);
+    EXPECT_EQ(onion_in(ws, id)->location, MEMTIRL_ONION_T_LOCATION_IN_FRONT);
+    EXPECT_NE(onion_in(ws, id)->prediction, MEMTIRL_ONION_T_PREDICTION_UNKNOWN);
+
+    r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1);
+    ASSERT_EQ(r.status, OK) << r.detail;
+    steps(s, 1.0);
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.held_onion, -1);
+    EXPECT_EQ(ws.gripper_location, MEMTIRL_WORLD_STATE_T_GRIPPER_CONVEYOR);
+    EXPECT_EQ(onion_in(ws, id)->location, MEMTIRL_ONION_T_LOCATION_PLACED);
+    sim_onion_pose(s, id, p, nullptr, nullptr);
+    EXPECT_NEAR(p[2], SIM_BELT_TOP + SIM_ONION_RADIUS, 3e-3);
+
+    ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id).status, OK);
+    r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN, id);
+    ASSERT_EQ(r.status, OK) << r.detail;
+    sim_world_state(s, &ws);
+    EXPECT_EQ(onion_in(ws, id)->location, MEMTIRL_ONION_T_LOCATION_IN_BIN);
+    EXPECT_EQ(ws.gripper_location, MEMTIRL_WORLD_STATE_T_GRIPPER_BIN);
+    // A binned onion cannot be picked again.
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id).status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+}
+
+TEST(MacroActions, FailuresHaveTheRightReason)
+{
+    SimPtr sim(config());
+    sim_t *s = sim.s;
+    const auto all = ids(s);
+    // Out of reach: far corner of the belt.
+    ASSERT_EQ(sim_onion_set_position(s, all[0], 0.55, 0.17), 0);
+    steps(s, 0.2);
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, all[0]).status, MEMTIRL_ARM_RESULT_T_STATUS_UNREACHABLE);
+    // Nothing held.
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN, -1).status,
+              MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_AFTER_PICKING, -1).status,
+              MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    // Unknown action and onion ids that never existed.
+    EXPECT_EQ(run(s, 9, -1).status, MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    EXPECT_EQ(run(s, -1, -1).status, MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, 9999).status, MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    // No list before a roll.
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEXT_IN_LIST, -1).status,
+              MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    // Busy while a macro-action runs.
+    memtirl_arm_result_t r;
+    ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, all[2], &r), 0);
+    ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, all[3], &r), 1);
+    EXPECT_EQ(r.status, MEMTIRL_ARM_RESULT_T_STATUS_BUSY);
+    // The onion vanishes (batch ends) during the pick.
+    steps(s, 0.5);
+    ASSERT_EQ(sim_new_batch(s), 0);
+    EXPECT_EQ(sim_last_result(s)->status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, all[2]).status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, all[4]).status,
+              MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+}
+
+TEST(MacroActions, RollRotatesOnionsAndMakesAList)
+{
+    SimPtr sim(config(3));
+    sim_t *s = sim.s;
+    steps(s, 0.5);
+    const auto all = ids(s);
+    std::vector<std::array<double, 4>> q0;
+    for (auto id : all) {
+        std::array<double, 4> q{};
+        sim_onion_pose(s, id, nullptr, q.data(), nullptr);
+        q0.push_back(q);
+    }
+    memtirl_world_state_t ws;
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.list_status, MEMTIRL_WORLD_STATE_T_LIST_UNAVAILABLE);
+    auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1);
+    ASSERT_EQ(r.status, OK) << r.detail;
+    double turned = 0;
+    int on_belt = 0;
+    for (size_t i = 0; i < all.size(); ++i) {
+        std::array<double, 4> q{};
+        if (sim_onion_pose(s, all[i], nullptr, q.data(), nullptr) != 0)
+            continue;
+        const double dot = std::fabs(q[0] * q0[i][0] + q[1] * q0[i][1] + q[2] * q0[i][2] + q[3] * q0[i][3]);
+        turned += 2.0 * std::acos(std::min(1.0, dot));
+        on_belt++;
+    }
+    ASSERT_GT(on_belt, 5);
+    EXPECT_GT(turned / on_belt, 30.0 * M_PI / 180.0) << "the roll should really turn the onions";
+    sim_world_state(s, &ws);
+    int flagged = 0;
+    for (int i = 0; i < ws.num_onions; ++i) {
+        if (ws.onions[i].location == MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR) {
+            EXPECT_NE(ws.onions[i].prediction, MEMTIRL_ONION_T_PREDICTION_UNKNOWN);
+            flagged += ws.onions[i].prediction == MEMTIRL_ONION_T_PREDICTION_BLEMISHED;
+        }
+    }
+    EXPECT_EQ(ws.list_length, flagged);
+    EXPECT_EQ(ws.list_status, flagged ? MEMTIRL_WORLD_STATE_T_LIST_NOT_EMPTY : MEMTIRL_WORLD_STATE_T_LIST_EMPTY);
+    EXPECT_EQ(ws.gripper_location, MEMTIRL_WORLD_STATE_T_GRIPPER_HOME); // back where it started
+    // Claiming walks the list in order; claiming from an empty list discards it.
+    const std::vector<int32_t> list(ws.blemished_list, ws.blemished_list + ws.list_length);
+    for (auto expect : list) {
+        r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEXT_IN_LIST, -1);
+        ASSERT_EQ(r.status, OK);
+        EXPECT_EQ(r.target_onion, expect);
+        EXPECT_NEAR(r.duration, 0.0, 1e-9);
+    }
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.list_length, 0);
+    r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEXT_IN_LIST, -1);
+    EXPECT_EQ(r.status, OK);
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.list_status, MEMTIRL_WORLD_STATE_T_LIST_UNAVAILABLE);
+}
+
+TEST(MacroActions, RollFailsWithNoOnions)
+{
+    sim_config_t c = config();
+    c.num_batches = 1;
+    SimPtr sim(c);
+    ASSERT_EQ(sim_new_batch(sim.s), 0);
+    EXPECT_TRUE(sim_finished(sim.s));
+    EXPECT_EQ(run(sim.s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status,
+              MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+}
+
+TEST(Sensing, RollAccuracyFollowsGeometryAndNoise)
+{
+    // With no noise the overhead camera flags a blemished onion exactly when
+    // enough of its patch faces up, and never a good one.
+    sim_config_t c = config(11);
+    c.roll_miss_rate = 0.0;
+    c.roll_false_positive_rate = 0.0;
+    SimPtr sim(c);
+    ASSERT_EQ(run(sim.s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
+    memtirl_world_state_t ws;
+    sim_world_state(sim.s, &ws);
+    for (int i = 0; i < ws.num_onions; ++i) {
+        const auto &o = ws.onions[i];
+        if (o.location != MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR)
+            continue;
+        const bool visible = sim_onion_visible_blemish(sim.s, o.id) >= c.roll_min_visible;
+        EXPECT_EQ(o.prediction == MEMTIRL_ONION_T_PREDICTION_BLEMISHED, visible) << "onion " << o.id;
+        if (sim_onion_blemished(sim.s, o.id) == 0) {
+            EXPECT_EQ(o.prediction, MEMTIRL_ONION_T_PREDICTION_UNBLEMISHED);
+        }
+    }
+}
+
+TEST(Sensing, CloseInspectionIsNearlyCertain)
+{
+    sim_config_t c = config(5);
+    c.inspect_error_rate = 0.0;
+    int right = 0, total = 0;
+    for (uint64_t seed = 5; seed < 7; ++seed) {
+        c.seed = seed;
+        SimPtr sim(c);
+        for (auto id : ids(sim.s)) {
+            if (run(sim.s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id).status != OK)
+                continue;
+            ASSERT_EQ(run(sim.s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_AFTER_PICKING, -1).status, OK);
+            memtirl_world_state_t ws;
+            sim_world_state(sim.s, &ws);
+            const int pred = onion_in(ws, id)->prediction;
+            right += (pred == MEMTIRL_ONION_T_PREDICTION_BLEMISHED) == (sim_onion_blemished(sim.s, id) == 1);
+            total++;
+            ASSERT_EQ(run(sim.s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN, -1).status, OK);
+            if (total >= 8)
+                break;
+        }
+    }
+    ASSERT_GE(total, 6);
+    EXPECT_EQ(right, total);
+}
+
+TEST(OctoMap, MessageRoundTrip)
+{
+    SimPtr sim(config());
+    ASSERT_EQ(sim_update_octomap(sim.s), 0);
+    const memtirl_workspace_octomap_t *m = sim_octomap_message(sim.s);
+    ASSERT_NE(m, nullptr);
+    EXPECT_GT(m->num_bytes, 1000);
+    EXPECT_LE(m->num_bytes, MEMTIRL_WORKSPACE_OCTOMAP_T_MAX_BYTES);
+    const int size = memtirl_workspace_octomap_t_encoded_size(m);
+    std::vector<uint8_t> buf(static_cast<size_t>(size));
+    ASSERT_EQ(memtirl_workspace_octomap_t_encode(buf.data(), 0, size, m), size);
+    memtirl_workspace_octomap_t back;
+    ASSERT_EQ(memtirl_workspace_octomap_t_decode(buf.data(), 0, size, &back), size);
+    sim_octomap_t *copy = sim_octomap_create(back.resolution);
+    ASSERT_EQ(sim_octomap_read(copy, back.data, static_cast<size_t>(back.num_bytes)), 0);
+    EXPECT_EQ(sim_octomap_num_leaves(copy), sim_octomap_num_leaves(sim_map(sim.s)));
+    // The belt surface is occupied, the air above it is not.
+    EXPECT_TRUE(sim_octomap_is_occupied(copy, 0.3, 0.0, SIM_BELT_TOP - 0.004));
+    EXPECT_FALSE(sim_octomap_is_occupied(copy, 0.3, 0.0, SIM_BELT_TOP + 0.2));
+    for (double x = -0.5; x < 0.5; x += 0.07)
+        for (double y = -0.7; y < 0.2; y += 0.05)
+            for (double z = 0.56; z < 1.0; z += 0.03)
+                EXPECT_EQ(sim_octomap_is_occupied(copy, x, y, z), sim_octomap_is_occupied(sim_map(sim.s), x, y, z));
+    memtirl_workspace_octomap_t_decode_cleanup(&back);
+    sim_octomap_destroy(copy);
+}
+
+TEST(OctoMap, PlannerAvoidsAnUnknownBox)
+{
+    // A 25 cm box between home and the onion, known only through the map.
+    const double box_x = 0.10, box_y = -0.185, box_h = 0.25;
+    for (int use_map = 1; use_map >= 0; --use_map) {
+        sim_config_t c = config();
+        c.plan_with_octomap = use_map;
+        SimPtr sim(c);
+        sim_t *s = sim.s;
+        const int32_t id = ids(s).at(4);
+        ASSERT_EQ(sim_onion_set_position(s, id, 0.20, -0.07), 0);
+        ASSERT_EQ(sim_add_obstacle(s, box_x, box_y, 0.06, 0.06, box_h), 0);
+        ASSERT_EQ(sim_update_octomap(s), 0);
+        ASSERT_TRUE(sim_octomap_is_occupied(sim_map(s), box_x, box_y, SIM_BELT_TOP + box_h - 0.004));
+        const auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id);
+        if (use_map) {
+            EXPECT_EQ(r.status, OK) << r.detail;
+            EXPECT_GT(sim_last_action_max_z(s), SIM_BELT_TOP + box_h);
+            EXPECT_EQ(sim_counters(s)->collisions, 0);
+        } else {
+            EXPECT_EQ(r.status, MEMTIRL_ARM_RESULT_T_STATUS_COLLISION) << r.detail;
+        }
+    }
+}
+
+TEST(Robustness, FiveHundredRandomCommands)
+{
+    SimPtr sim(config(9));
+    sim_t *s = sim.s;
+    uint64_t x = 88172645463325252ull;
+    auto next = [&x]() { // xorshift: the test needs no domain RNG
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        return x;
+    };
+    int answered = 0, started = 0;
+    for (int i = 0; i < 500; ++i) {
+        const int action = static_cast<int>(next() % 12) - 2;
+        const int32_t target = static_cast<int32_t>(next() % 40) - 5;
+        memtirl_arm_result_t r;
+        if (sim_command(s, g_id++, action, target, &r) == 1) {
+            answered++;
+        } else {
+            started++;
+            // Let some run for a while, interrupt others with more commands.
+            const int n = static_cast<int>(next() % 3000);
+            for (int k = 0; k < n; ++k)
+                if (sim_step(s) & SIM_EV_RESULT)
+                    answered++;
+        }
+    }
+    steps(s, 70.0); // any running action ends (success, failure or timeout)
+    EXPECT_FALSE(sim_arm_busy(s));
+    EXPECT_EQ(sim_counters(s)->commands_received, 500);
+    EXPECT_GT(started, 0);
+    // Still answering properly.
+    const auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, -1);
+    EXPECT_TRUE(r.status == OK || r.status == MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE ||
+                r.status == MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    EXPECT_GE(answered + 1, 400);
+}
