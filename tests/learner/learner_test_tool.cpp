@@ -333,16 +333,30 @@ int cmd_status_rate(const Args &a)
         std::fprintf(stderr, "status-rate: %zu status messages in %.1f s\n", w.all.size(), duration);
         return 1;
     }
-    double worst = w.all.front().first; // the wait before the first one counts too
-    int not_learning = 0;
-    for (size_t i = 1; i < w.all.size(); ++i) worst = std::max(worst, w.all[i].first - w.all[i - 1].first);
-    worst = std::max(worst, duration - w.all.back().first);
-    for (const auto &p : w.all)
-        if (p.second.state != memtirl::learner_status_t::STATE_LEARNING) ++not_learning;
-    std::printf("status-rate: %zu messages in %.1f s (%.2f Hz), largest gap %.3f s, %d not learning\n",
-                w.all.size(), duration, double(w.all.size()) / duration, worst, not_learning);
+    // With --learning, only the stretch while the daemon reports learning
+    // counts, and it must last at least --min-learning seconds.
+    size_t first = 0, last = w.all.size() - 1;
+    if (learning) {
+        while (first < w.all.size() && w.all[first].second.state != memtirl::learner_status_t::STATE_LEARNING) ++first;
+        if (first == w.all.size()) {
+            std::fprintf(stderr, "status-rate: the daemon never reported learning\n");
+            return 1;
+        }
+        last = first;
+        while (last + 1 < w.all.size() && w.all[last + 1].second.state == memtirl::learner_status_t::STATE_LEARNING) ++last;
+    }
+    double worst = learning ? 0.0 : w.all.front().first; // the wait before the first one counts too
+    for (size_t i = first + 1; i <= last; ++i) worst = std::max(worst, w.all[i].first - w.all[i - 1].first);
+    if (!learning || last + 1 == w.all.size()) worst = std::max(worst, duration - w.all[last].first);
+    const double span = w.all[last].first - w.all[first].first;
+    const size_t count = last - first + 1;
+    std::printf("status-rate: %zu messages over %.2f s%s (%.2f Hz), largest gap %.3f s\n", count, span,
+                learning ? " of learning" : "", span > 0 ? double(count - 1) / span : 0.0, worst);
     if (worst > max_gap) return 1;
-    if (learning && not_learning > 0) return 1;
+    if (learning && span < a.num("min-learning", 3)) {
+        std::fprintf(stderr, "status-rate: learning lasted only %.2f s of the window\n", span);
+        return 1;
+    }
     return 0;
 }
 

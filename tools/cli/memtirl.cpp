@@ -31,7 +31,7 @@
 
 namespace {
 
-enum Exit { kOk = 0, kFailed = 1, kTimeout = 2, kUsage = 3, kLcm = 4 };
+enum Exit { kOk = 0, kFailed = 1, kTimedOut = 2, kUsage = 3, kLcm = 4 };
 
 using Clock = std::chrono::steady_clock;
 
@@ -219,7 +219,7 @@ int cmd_learn(int argc, char **argv)
     long clusters = 0, iterations = 0;
     double timeout = 600;
     int summary_start = OM_START_DEFAULT;
-    enum { kMethod = 256, kWait, kSeed, kClusters, kIter, kCancel, kTimeout, kUrl, kSummary };
+    enum { kMethod = 256, kWait, kSeed, kClusters, kIter, kCancel, kTimeoutOpt, kUrl, kSummary };
     static const struct option opts[] = {
         {"method", required_argument, nullptr, kMethod},
         {"wait", no_argument, nullptr, kWait},
@@ -227,7 +227,7 @@ int cmd_learn(int argc, char **argv)
         {"max-clusters", required_argument, nullptr, kClusters},
         {"max-iterations", required_argument, nullptr, kIter},
         {"cancel-running", no_argument, nullptr, kCancel},
-        {"timeout", required_argument, nullptr, kTimeout},
+        {"timeout", required_argument, nullptr, kTimeoutOpt},
         {"lcm-url", required_argument, nullptr, kUrl},
         {"summary-start", required_argument, nullptr, kSummary},
         {"help", no_argument, nullptr, 'h'},
@@ -244,7 +244,7 @@ int cmd_learn(int argc, char **argv)
         case kClusters: clusters = std::strtol(optarg, &end, 10); ok = !errno && *end == 0 && clusters >= 0 && clusters <= memtirl::learned_model_t::MAX_BEHAVIOURS; break;
         case kIter: iterations = std::strtol(optarg, &end, 10); ok = !errno && *end == 0 && iterations >= 0 && iterations <= 1000000; break;
         case kCancel: cancel = true; break;
-        case kTimeout: timeout = std::strtod(optarg, &end); ok = !errno && *end == 0 && timeout > 0; break;
+        case kTimeoutOpt: timeout = std::strtod(optarg, &end); ok = !errno && *end == 0 && timeout > 0; break;
         case kUrl: url = optarg; break;
         case kSummary: summary_start = om_start_mode_from_name(optarg); ok = summary_start >= 0; break;
         case 'h': usage(stdout); return kOk;
@@ -298,7 +298,7 @@ int cmd_learn(int argc, char **argv)
             if (bar_shown) std::printf("\n");
             std::fprintf(stderr, "memtirl: no model for request %lld after %.0f s\n",
                          (long long)w.request_id, timeout);
-            return kTimeout;
+            return kTimedOut;
         }
         if (!pump(lcm, 200)) {
             std::fprintf(stderr, "memtirl: LCM error\n");

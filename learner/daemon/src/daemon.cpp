@@ -94,6 +94,8 @@ struct JobResult {
     Request request;
     memtirl::learned_model_t model; ///< model_id, seq, utime filled by the loop
     Clock::time_point learning_ended;
+    Clock::time_point converted; ///< model built from the result
+    Clock::time_point evaluated; ///< ILE done (== converted without one)
     bool nonfinite = false;
 };
 
@@ -139,7 +141,8 @@ private:
     void handle_worker_events(Clock::time_point now);
     void finish(JobResult &&r);
     void reply_failed(const Request &req, const std::string &why);
-    void publish_model(memtirl::learned_model_t &model);
+    /** Stores (fdatasync) then publishes; returns the store time in seconds. */
+    double publish_model(memtirl::learned_model_t &model);
 
     // --- worker thread ---
     void worker_main();
@@ -246,9 +249,17 @@ int Daemon::init()
         std::fprintf(stderr, "memtirl-learner: cannot create LCM on %s\n", url_.c_str());
         return kExitLcm;
     }
-    lcm_->subscribe("DEMONSTRATION", &Daemon::on_demonstration, this);
-    lcm_->subscribe("LEARN_REQUEST", &Daemon::on_request, this);
-    if (cfg_.evaluate_labels) lcm_->subscribe("DEMONSTRATION_LABEL", &Daemon::on_label, this);
+    // LCM drops a message when its subscription's queue is full (30 by
+    // default): that, not the kernel buffer, is what loses demonstrations in
+    // a burst. The queue is bounded and sized for a second of bursts.
+    lcm::Subscription *sub = lcm_->subscribe("DEMONSTRATION", &Daemon::on_demonstration, this);
+    if (sub) sub->setQueueCapacity(int(cfg_.lcm_queue));
+    sub = lcm_->subscribe("LEARN_REQUEST", &Daemon::on_request, this);
+    if (sub) sub->setQueueCapacity(int(cfg_.max_queue) * 4 + 16);
+    if (cfg_.evaluate_labels) {
+        sub = lcm_->subscribe("DEMONSTRATION_LABEL", &Daemon::on_label, this);
+        if (sub) sub->setQueueCapacity(int(cfg_.lcm_queue));
+    }
 
     g_signal_fd = sig_[1];
     struct sigaction sa;
@@ -507,14 +518,16 @@ void Daemon::maybe_dispatch()
                      (long long)req.request_id, req.method.c_str(), demos.size());
 }
 
-void Daemon::publish_model(memtirl::learned_model_t &m)
+double Daemon::publish_model(memtirl::learned_model_t &m)
 {
     m.utime = wall_utime();
     m.seq = model_seq_++;
     std::vector<uint8_t> buf(size_t(m.getEncodedSize()));
     m.encode(buf.data(), 0, int(buf.size()));
+    const auto t0 = Clock::now();
     Status s = store_.append_model(buf.data(), buf.size(), m.model_id,
                                    m.status == memtirl::learned_model_t::STATUS_OK);
+    const double store_s = seconds_between(t0, Clock::now());
     if (!s) {
         io_error_ = true;
         note_error("store: model " + std::to_string(m.model_id) + " not stored: " + s.message());
@@ -523,6 +536,7 @@ void Daemon::publish_model(memtirl::learned_model_t &m)
     lcm_->publish("LEARNED_MODEL", buf.data(), unsigned(buf.size()));
     ++st_.models_published;
     st_.last_model_id = m.model_id;
+    return store_s;
 }
 
 void Daemon::finish(JobResult &&r)
@@ -532,13 +546,18 @@ void Daemon::finish(JobResult &&r)
     m.model_id = next_model_id_++;
     if (r.nonfinite) reject(Reject::kNonfinite, "request " + std::to_string(r.request.request_id) +
                                                     ": learning produced NaN or Inf");
-    publish_model(m);
+    const auto picked_up = Clock::now();
+    const double store_s = publish_model(m);
     const double ms = seconds_between(r.learning_ended, Clock::now()) * 1e3;
     std::fprintf(stderr,
                  "memtirl-learner: request %lld: model %lld (%s, %d behaviours, status %d) "
-                 "published %.3f ms after learning ended\n",
+                 "published %.3f ms after learning ended (convert %.3f, ILE %.3f, hand-over %.3f, "
+                 "store %.3f ms)\n",
                  (long long)r.request.request_id, (long long)m.model_id, m.method.c_str(),
-                 m.num_behaviours, int(m.status), ms);
+                 m.num_behaviours, int(m.status), ms,
+                 seconds_between(r.learning_ended, r.converted) * 1e3,
+                 seconds_between(r.converted, r.evaluated) * 1e3,
+                 seconds_between(r.evaluated, picked_up) * 1e3, store_s * 1e3);
     if (m.status != memtirl::learned_model_t::STATUS_OK) note_error("request " + std::to_string(r.request.request_id) + ": " + m.error);
     st_.progress = m.status == memtirl::learned_model_t::STATUS_OK ? 1.0 : st_.progress;
 }
@@ -619,7 +638,7 @@ JobResult Daemon::run_job(Job &job)
     const auto t0 = Clock::now();
     if (!method) {
         m.error = "unknown method " + job.request.method;
-        r.learning_ended = Clock::now();
+        r.learning_ended = r.converted = r.evaluated = Clock::now();
         return r;
     }
     ml::MethodOptions opt;
@@ -639,6 +658,7 @@ JobResult Daemon::run_job(Job &job)
     };
     auto res = method->learn(mdp_, job.demos, opt, progress);
     r.learning_ended = Clock::now();
+    r.converted = r.evaluated = r.learning_ended;
     m.seconds = seconds_between(t0, r.learning_ended);
     if (!res) {
         m.status = res.status().code() == ml::ErrorCode::kCancelled
@@ -648,6 +668,7 @@ JobResult Daemon::run_job(Job &job)
         return r;
     }
     auto model = ml::model_from_result(mdp_, *res, job.demo_ids);
+    r.converted = r.evaluated = Clock::now();
     if (!model) {
         m.error = "converting the result: " + model.error();
         return r;
@@ -677,6 +698,7 @@ JobResult Daemon::run_job(Job &job)
             m.ile = ile->ile;
             m.ile_pct = ile->ile_pct;
         }
+        r.evaluated = Clock::now();
     }
     return r;
 }

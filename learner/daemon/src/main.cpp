@@ -45,6 +45,8 @@ void usage(FILE *out)
 "  --steps T           horizon of the learner's MDP (default 50)\n"
 "  --max-demos N       demonstrations held at most (default and maximum %d)\n"
 "  --max-queue N       queued learn requests at most (default 8)\n"
+"  --lcm-queue N       DEMONSTRATION messages LCM may hold for the loop before it\n"
+"                      drops new ones (default 10000)\n"
 "  --republish SEC     re-publish the last model every SEC seconds (default 0:\n"
 "                      only at start and after each run)\n"
 "  --verbose           log every request\n"
@@ -92,7 +94,7 @@ int main(int argc, char **argv)
 {
     DaemonConfig cfg;
     enum { kUrl = 256, kRecv, kStore, kHz, kProg, kExperts, kLabels, kStart, kSteps, kMaxDemos,
-           kMaxQueue, kRepub, kVerbose };
+           kMaxQueue, kRepub, kVerbose, kLcmQueue };
     static const struct option opts[] = {
         {"lcm-url", required_argument, nullptr, kUrl},
         {"recv-buf", required_argument, nullptr, kRecv},
@@ -106,6 +108,7 @@ int main(int argc, char **argv)
         {"max-demos", required_argument, nullptr, kMaxDemos},
         {"max-queue", required_argument, nullptr, kMaxQueue},
         {"republish", required_argument, nullptr, kRepub},
+        {"lcm-queue", required_argument, nullptr, kLcmQueue},
         {"verbose", no_argument, nullptr, kVerbose},
         {"help", no_argument, nullptr, 'h'},
         {nullptr, 0, nullptr, 0}};
@@ -128,12 +131,15 @@ int main(int argc, char **argv)
         case kMaxQueue: ok = parse_long(optarg, 1, 1024, &l); cfg.max_queue = size_t(l); break;
         case kRepub: ok = parse_double(optarg, 0, 86400, &d); cfg.republish_s = d; break;
         case kVerbose: cfg.verbose = true; break;
+        case kLcmQueue: ok = parse_long(optarg, 30, 1000000, &l); cfg.lcm_queue = size_t(l); break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return memtirl::daemon::kExitUsage;
         }
         if (!ok) {
-            std::fprintf(stderr, "memtirl-learner: bad value '%s' for --%s\n", optarg ? optarg : "",
-                         opts[c - kUrl].name);
+            const char *name = "?";
+            for (const struct option *o = opts; o->name; ++o)
+                if (o->val == c) name = o->name;
+            std::fprintf(stderr, "memtirl-learner: bad value '%s' for --%s\n", optarg ? optarg : "", name);
             return memtirl::daemon::kExitUsage;
         }
     }

@@ -32,6 +32,7 @@ struct DaemonConfig {
     size_t max_demos = 20000;     ///< demonstrations held at most (learned_model_t.MAX_DEMOS)
     size_t max_queue = 8;         ///< queued learn requests at most
     size_t max_batch = 4096;      ///< messages handled per group commit at most
+    size_t lcm_queue = 10000;     ///< LCM queue capacity of DEMONSTRATION (messages waiting for the loop)
     double republish_s = 0.0;     ///< re-publish the last model this often; 0 = at start and after learning only
     bool verbose = false;
 };

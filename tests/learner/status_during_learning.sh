@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# A long learning run (thousands of demonstrations) must not starve the LCM
+# loop: LEARNER_STATUS keeps arriving, no gap above 1.5 s, state learning.
+source "$(dirname "$0")/common.sh"
+
+start_daemon daemon --status-hz 1 --progress-hz 0
+"$TOOL" publish --url "$URL" --n 6000 --rate 5000 --experts "$EXPERTS" --seed 3
+"$TOOL" wait-status --url "$URL" --held 6000 --timeout 10 || fail "not all 6000 demonstrations held"
+"$BIN/memtirl" learn --method memtirl --seed 2 --lcm-url "$URL" 2>/dev/null
+"$TOOL" wait-status --url "$URL" --state learning --timeout 10 >/dev/null || fail "learning did not start"
+"$TOOL" status-rate --url "$URL" --duration 6 --max-gap 1.5 --learning --min-learning 4 || fail "status did not arrive at 1 Hz while learning"
+# While learning, a request with CANCEL_RUNNING takes over: the running one ends CANCELLED.
+"$TOOL" wait-model --url "$URL" --timeout 30 --ready-file "$WORK/ready" >"$WORK/first.txt" &
+FIRST=$!
+BG_PIDS+=($FIRST)
+while [ ! -e "$WORK/ready" ]; do sleep 0.05; done
+rc=0
+"$BIN/memtirl" learn --method memtirl --cancel-running --max-iterations 5 --wait --timeout 120 --lcm-url "$URL" >"$WORK/second.txt" || rc=$?
+wait $FIRST || fail "no model for the cancelled run"
+grep -q "status=2" "$WORK/first.txt" || fail "the first run was not cancelled: $(cat "$WORK/first.txt")"
+cat "$WORK/second.txt" | head -3
+[ $rc -eq 0 ] || fail "the run that cancelled the first one exited $rc"
+stop_daemon
+echo PASS
