@@ -11,7 +11,10 @@ set(MEMTIRL_LEARNER_SOURCES
   src/metrics.cpp
   src/model_file.cpp
   src/method_common.cpp
-  src/method_registry.cpp)
+  src/method_registry.cpp
+  src/sampling.cpp
+  src/causal_maxent.cpp
+  src/likelihood.cpp)
 # Baseline methods (EM-MLIRL, DPM-BIRL) live in src/baselines/ when present.
 # MEMTIRL_LEARNER_BASELINES=OFF builds without them (the registry source sees
 # MEMTIRL_HAVE_BASELINES=0 and must then leave their entries out).

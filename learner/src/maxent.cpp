@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "demo_set.hpp"
+#include "likelihood.hpp"
 #include "memtirl/learner/lbfgs.hpp"
 #include "method_factories.hpp"
 
@@ -69,40 +71,38 @@ Eigen::VectorXd demo_log_likelihoods(const TrajectoryMaxEnt &engine, const DemoS
 
 namespace {
 
-// Mean log-likelihood minus the prior, and its gradient, for demo weights wt.
-double weighted_objective(TrajectoryMaxEnt &engine, const DemoSet &ds, const Eigen::VectorXd &wt,
-                          const Eigen::VectorXd &theta, double prior_sigma, double n_norm,
-                          Eigen::VectorXd *grad, Status *st)
+// (w . log P - prior) / n_norm and its gradient.
+double weighted_objective(Likelihood &lik, const Eigen::VectorXd &wt, const Eigen::VectorXd &theta,
+                          double prior_sigma, double n_norm, Eigen::VectorXd *grad, Status *st)
 {
-    Status s = engine.backward(theta, ds.max_steps);
+    Status s = lik.evaluate(theta);
     if (!s) {
         if (st)
             *st = s;
-        return -INFINITY;
+        return -std::numeric_limits<double>::infinity();
     }
-    Eigen::VectorXd ll = demo_log_likelihoods(engine, ds);
     double prior = prior_sigma > 0.0 ? 1.0 / (prior_sigma * prior_sigma) : 0.0;
-    double J = (wt.dot(ll) - 0.5 * prior * theta.squaredNorm()) / n_norm;
+    double J = (wt.dot(lik.log_likelihoods()) - 0.5 * prior * theta.squaredNorm()) / n_norm;
     if (grad)
-        *grad = (ds.F * wt - weighted_expected_features(engine, ds, wt) - prior * theta) / n_norm;
+        *grad = (lik.gradient(wt) - prior * theta) / n_norm;
     return J;
 }
 
 } // namespace
 
 Expected<double> maxent_objective(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
-                                  const Eigen::VectorXd &theta, double prior_sigma,
+                                  const Eigen::VectorXd &theta, const MaxEntOptions &options,
                                   Eigen::VectorXd *gradient)
 {
     Status st = check_theta(mdp, theta);
     if (!st)
         return st;
-    Expected<DemoSet> ds = make_demo_set(mdp, demos);
-    if (!ds)
-        return ds.status();
-    TrajectoryMaxEnt engine(mdp);
-    double J = weighted_objective(engine, *ds, Eigen::VectorXd::Ones(ds->n), theta, prior_sigma,
-                                  ds->n, gradient, &st);
+    std::unique_ptr<Likelihood> lik = make_likelihood(mdp, options.likelihood);
+    if (!(st = lik->prepare(demos)))
+        return st;
+    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(static_cast<long>(demos.size()));
+    double J = weighted_objective(*lik, ones, theta, options.prior_sigma, (double)demos.size(),
+                                  gradient, &st);
     if (!st)
         return st;
     return J;
@@ -114,24 +114,26 @@ Expected<MaxEntResult> maxent_irl(const TabularMdp &mdp, const std::vector<Traje
     auto t0 = std::chrono::steady_clock::now();
     if (options.max_iterations <= 0 || !(options.gradient_tolerance > 0.0))
         return Status::invalid("maxent: max_iterations and gradient_tolerance must be positive");
-    Expected<DemoSet> ds = make_demo_set(mdp, demos);
-    if (!ds)
-        return ds.status();
-    TrajectoryMaxEnt engine(mdp);
-    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(ds->n);
-    Status failure;
+    if (!std::isfinite(options.prior_sigma))
+        return Status::invalid("maxent: prior_sigma must be finite");
+    std::unique_ptr<Likelihood> lik = make_likelihood(mdp, options.likelihood);
+    Status st = lik->prepare(demos);
+    if (!st)
+        return st;
+    const double n = static_cast<double>(demos.size());
+    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(static_cast<long>(demos.size()));
     bool cancelled = false;
     int evals = 0;
     LbfgsFunction f = [&](const Eigen::VectorXd &x, Eigen::VectorXd &g) -> double {
         if (cancelled) {
             g.setZero(x.size());
-            return -INFINITY;
+            return -std::numeric_limits<double>::infinity();
         }
-        Status st;
-        double J = weighted_objective(engine, *ds, ones, x, options.prior_sigma, ds->n, &g, &st);
-        if (!st) {
+        Status s;
+        double J = weighted_objective(*lik, ones, x, options.prior_sigma, n, &g, &s);
+        if (!s) {
             g.setZero(x.size());
-            return -INFINITY; // the line search shortens the step
+            return -std::numeric_limits<double>::infinity(); // the line search shortens the step
         }
         ++evals;
         if (progress) {
@@ -160,7 +162,6 @@ Expected<MaxEntResult> maxent_irl(const TabularMdp &mdp, const std::vector<Traje
     res.objective = lr.value;
     res.gradient_norm = lr.gradient_norm;
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    (void)failure;
     return res;
 }
 
@@ -172,13 +173,13 @@ public:
     std::string description() const override
     {
         return "single-task MaxEnt IRL (one behaviour for all demonstrations); params: "
-               "prior_sigma, gradient_tolerance";
+               "prior_sigma, gradient_tolerance, likelihood (0 causal, 1 trajectory)";
     }
     Expected<MultiTaskResult> learn(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
                                     const MethodOptions &options,
                                     const ProgressCallback &progress) const override
     {
-        Status st = check_params(options, {"prior_sigma", "gradient_tolerance"});
+        Status st = check_params(options, {"prior_sigma", "gradient_tolerance", "likelihood"});
         if (!st)
             return st;
         MaxEntOptions mo;
@@ -186,6 +187,10 @@ public:
         mo.gradient_tolerance = param_or(options, "gradient_tolerance", mo.gradient_tolerance);
         if (options.max_iterations > 0)
             mo.max_iterations = options.max_iterations;
+        double lk = param_or(options, "likelihood", 0.0);
+        if (lk != 0.0 && lk != 1.0)
+            return Status::invalid("maxent: likelihood must be 0 (causal) or 1 (trajectory)");
+        mo.likelihood = lk == 1.0 ? LikelihoodModel::kTrajectory : LikelihoodModel::kCausal;
         Expected<MaxEntResult> r = maxent_irl(mdp, demos, mo, progress);
         if (!r)
             return r.status();

@@ -7,8 +7,10 @@
  *   J = (1/N) sum_i sum_d v_{d,i} log P_{theta_d}(y_i)
  *       + lambda sum_d pi_d log pi_d  -  sum_d ||theta_d||^2 / (2 sigma^2 N),
  *   pi_d = (1/N) sum_i v_{d,i},
- * with log P_theta the trajectory-level MaxEnt likelihood (TrajectoryMaxEnt).
- *   dJ/dtheta_d = (1/N) sum_i v_{d,i} (f_i - E_d[f | s0_i]) - theta_d / (sigma^2 N)
+ * with log P_theta the maximum causal entropy likelihood (CausalMaxEnt,
+ * default) or the trajectory-level one (TrajectoryMaxEnt).
+ *   dJ/dtheta_d = (1/N) sum_i v_{d,i} dlog P_{theta_d}(y_i)/dtheta - theta_d / (sigma^2 N)
+ *   (trajectory-level: (1/N) sum_i v_{d,i} (f_i - E_d[f | s0_i]) - theta_d / (sigma^2 N))
  *   dJ/dv_{d,i} = (1/N) [log P_{theta_d}(y_i) + lambda (log pi_d + 1)]
  * theta: L-BFGS per cluster (the theta-part is concave for fixed v); v:
  * exponentiated-gradient (mirror) ascent per demonstration; clusters whose
@@ -23,6 +25,7 @@
 
 #include <Eigen/Dense>
 
+#include "memtirl/learner/causal_maxent.hpp"
 #include "memtirl/learner/method.hpp"
 #include "memtirl/learner/status.hpp"
 #include "memtirl/learner/tabular_mdp.hpp"
@@ -32,23 +35,25 @@ namespace memtirl::learner {
 
 struct MemtirlOptions {
     int max_clusters = 6;
-    double lambda = 2.0;          ///< weight of the minimum-entropy term (per demonstration)
-    double prior_sigma = 1.0;     ///< Gaussian prior on every weight; <= 0 = none
-    double v_step = 0.5;          ///< mirror-ascent step on v (per unit of dJ/dv times N)
+    double lambda = 1.0;          ///< weight of the minimum-entropy term (per demonstration)
+    double prior_sigma = 3.0;     ///< Gaussian prior on every weight; <= 0 = none
+    double v_step = 2.0;          ///< mirror-ascent step on v (per unit of dJ/dv times N)
     int restarts = 3;
     uint64_t seed = 1;
     int max_outer_iterations = 200;
     int theta_iterations = 30;    ///< L-BFGS iterations per cluster per outer iteration
     double gradient_tolerance = 1e-5; ///< on ||dJ/dtheta||_inf
     double assignment_tolerance = 1e-6; ///< on max |v_new - v|
+    double objective_tolerance = 1e-6;  ///< relative rise of J per iteration, with the hard assignment fixed
     double prune_mass = 0.5;      ///< remove a cluster once N pi_d < prune_mass demonstrations
+    LikelihoodModel likelihood = LikelihoodModel::kCausal;
 };
 
 /** J and, optionally, its exact gradients for theta (K x D) and v (D x N,
  *  columns on the simplex). Exposed for tests and diagnostics. */
 Expected<double> memtirl_objective(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
                                    const Eigen::MatrixXd &theta, const Eigen::MatrixXd &v,
-                                   double lambda, double prior_sigma, Eigen::MatrixXd *grad_theta,
+                                   const MemtirlOptions &options, Eigen::MatrixXd *grad_theta,
                                    Eigen::MatrixXd *grad_v);
 
 /** Runs ME-MTIRL. result.objective is J, result.gradient_norm ||dJ/dtheta||_inf. */
@@ -58,7 +63,9 @@ Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector
 
 /** Maps MethodOptions (seed, max_clusters, max_iterations, params "lambda",
  *  "prior_sigma", "v_step", "restarts", "theta_iterations", "prune_mass",
- *  "gradient_tolerance", "assignment_tolerance") onto MemtirlOptions. */
+ *  "gradient_tolerance", "assignment_tolerance", "objective_tolerance",
+ *  "likelihood" (0 causal,
+ *  1 trajectory)) onto MemtirlOptions. */
 Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &options);
 
 } // namespace memtirl::learner

@@ -1,0 +1,72 @@
+/**
+ * @file causal_maxent.hpp
+ * @brief The maximum causal entropy (MCE) likelihood of demonstrations
+ *        (Ziebart 2010) and its exact gradient.
+ *
+ * For steps-to-go k = 1..K (k = T - t for a demonstration of T steps):
+ *   Q^k(s,a) = theta . expected_phi(s,a) + gamma sum_s' P(s'|s,a) V^{k-1}(s'),
+ *   V^k(s) = log sum_a exp Q^k(s,a),  V^0 = 0,  pi^k(a|s) = exp(Q^k - V^k).
+ * log P_theta(y) = sum_t log pi^{T-t}(a_t|s_t) + (dynamics terms independent of theta).
+ * Unlike the trajectory-level distribution (TrajectoryMaxEnt), the reward
+ * cannot make lucky outcomes more likely: only action choices carry evidence.
+ *
+ * gradient(w) is the exact gradient of sum_i w_i log P_theta(y_i), by reverse
+ * mode through the soft Bellman recursion (docs/memtirl.md): one pass over
+ * k = K..1 that propagates the expected visitation forward from the
+ * demonstrations' weighted (state, steps-to-go) counts. It equals
+ * sum_i w_i (fbar_i - E_theta[fbar | s0_i]) plus the exact correction for the
+ * sampled outcomes, so central finite differences match it to round-off.
+ */
+#ifndef MEMTIRL_LEARNER_CAUSAL_MAXENT_HPP
+#define MEMTIRL_LEARNER_CAUSAL_MAXENT_HPP
+
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "memtirl/learner/status.hpp"
+#include "memtirl/learner/tabular_mdp.hpp"
+#include "memtirl/learner/trajectory.hpp"
+
+namespace memtirl::learner {
+
+/** Which likelihood of a demonstration MaxEnt IRL and ME-MTIRL maximise. */
+enum class LikelihoodModel {
+    kCausal,    ///< maximum causal entropy (CausalMaxEnt), the default
+    kTrajectory ///< trajectory-level MaxEnt of Ziebart 2008 (TrajectoryMaxEnt)
+};
+
+class CausalMaxEnt {
+public:
+    /** @p discount in (0, 1]: 1 is the undiscounted finite-horizon model. */
+    explicit CausalMaxEnt(const TabularMdp &mdp, double discount = 1.0);
+
+    /** Validates and stores the demonstrations (their rows per step). */
+    Status prepare(const std::vector<Trajectory> &demos);
+
+    /** Soft value iteration for theta over the longest demonstration. */
+    Status backward(const Eigen::VectorXd &theta);
+
+    /** log P_theta(y_i) without dynamics terms, per demonstration. */
+    Eigen::VectorXd log_likelihoods() const;
+
+    /** Exact d/dtheta of sum_i w_i log P_theta(y_i) at the last backward(). */
+    Eigen::VectorXd gradient(const Eigen::VectorXd &w);
+
+    int num_demos() const { return static_cast<int>(steps_.size()); }
+    int max_steps() const { return max_steps_; }
+
+private:
+    const TabularMdp *mdp_;
+    double discount_;
+    int max_steps_ = 0;
+    std::vector<int> steps_;              ///< per demo
+    std::vector<std::vector<int>> rows_;  ///< per demo, row of each step
+    Eigen::MatrixXd log_pi_;              ///< rows x (K+1), column k = log pi^k
+    Eigen::MatrixXd pi_;                  ///< rows x (K+1), column k = pi^k
+    Eigen::MatrixXd counts_;              ///< rows x (K+1) scratch
+    Eigen::VectorXd adj_q_, adj_v_, state_count_;
+};
+
+} // namespace memtirl::learner
+#endif
