@@ -1,0 +1,236 @@
+// memtirl_learner_bench: prints medians of
+//  1. ME-MTIRL on 64 demonstrations x 50 steps of the two default behaviours
+//     (one thread), wall and CPU time;
+//  2. one trajectory-level soft backward pass plus forward pass (50 steps) on a
+//     synthetic sparse MDP (default 10^6 states, 8 actions, 3 successors),
+//     as effective memory bandwidth, against a streaming copy measured in the
+//     same run;
+//  3. the causal soft-VI backward + gradient pass on the onion MDP.
+// Timing is reported, never asserted.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include "memtirl/learner/causal_maxent.hpp"
+#include "memtirl/learner/memtirl.hpp"
+#include "memtirl/learner/model_file.hpp"
+#include "memtirl/learner/sampling.hpp"
+#include "memtirl/learner/solvers.hpp"
+
+extern "C" {
+#include "memtirl/onion_mdp.h"
+#include "memtirl/trajectory.h"
+}
+
+using namespace memtirl::learner;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double median(std::vector<double> v)
+{
+    std::sort(v.begin(), v.end());
+    size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double cpu_seconds()
+{
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+TabularMdp synthetic(int S, int A, int succ, int K, uint64_t seed)
+{
+    om_rng_t rng;
+    om_rng_seed(&rng, seed);
+    TabularMdp m;
+    m.num_states = S;
+    m.num_actions = A;
+    m.num_features = K;
+    m.discount = 0.99;
+    m.horizon = 50;
+    const long R = (long)S * A, nnz = R * succ;
+    m.state_row_begin.resize(S + 1);
+    m.row_state.resize(R);
+    m.row_action.resize(R);
+    for (int s = 0; s <= S; ++s)
+        m.state_row_begin[s] = s * A;
+    for (long r = 0; r < R; ++r) {
+        m.row_state[r] = (int)(r / A);
+        m.row_action[r] = (int)(r % A);
+    }
+    m.P.resize(R, S);
+    m.P.resizeNonZeros(nnz);
+    m.phi.resize(nnz, K);
+    m.expected_phi.setZero(R, K);
+    int *outer = m.P.outerIndexPtr(), *inner = m.P.innerIndexPtr();
+    double *val = m.P.valuePtr();
+    for (long r = 0; r < R; ++r) {
+        outer[r] = (int)(r * succ);
+        int cols[8];
+        for (int q = 0; q < succ; ++q) {
+            bool dup;
+            do {
+                cols[q] = (int)om_rng_below(&rng, S);
+                dup = false;
+                for (int p = 0; p < q; ++p)
+                    dup |= cols[p] == cols[q];
+            } while (dup);
+        }
+        std::sort(cols, cols + succ);
+        double w[8], tot = 0;
+        for (int q = 0; q < succ; ++q)
+            tot += (w[q] = 0.1 + om_rng_uniform(&rng));
+        for (int q = 0; q < succ; ++q) {
+            long j = r * succ + q;
+            inner[j] = cols[q];
+            val[j] = w[q] / tot;
+            for (int k = 0; k < K; ++k)
+                m.phi(j, k) = (om_rng_next(&rng) >> 62) == 0 ? 1.0 : 0.0;
+        }
+    }
+    outer[R] = (int)nnz;
+    m.expected_phi.setZero(R, K);
+    m.start = Eigen::VectorXd::Constant(S, 1.0 / S);
+    return m;
+}
+
+void bench_memtirl(int reps)
+{
+    Expected<TabularMdp> mdp = onion_mdp(OM_START_CONVEYOR_EMPTY_LIST);
+    Expected<std::vector<Behaviour>> bs = load_behaviours("");
+    std::vector<Policy> pols;
+    for (const Behaviour &b : *bs)
+        pols.push_back(optimal_policy(*mdp, b.theta)->policy);
+    std::vector<double> wall, cpu;
+    int right = 0;
+    for (int rep = 0; rep < reps; ++rep) {
+        Expected<std::vector<Trajectory>> demos = sample_demonstrations(*mdp, pols, 64, 50, 1000 + rep);
+        MemtirlOptions o;
+        o.seed = rep + 1;
+        double c0 = cpu_seconds();
+        auto t0 = Clock::now();
+        Expected<MultiTaskResult> r = memtirl_learn(*mdp, *demos, o);
+        wall.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+        cpu.push_back(cpu_seconds() - c0);
+        if (r && r->behaviours.size() == 2)
+            ++right;
+    }
+    std::printf("memtirl 64 demos x 50 steps (1 thread): median wall %.3f s, median CPU %.3f s "
+                "(min %.3f, max %.3f; %d runs, %d found 2 behaviours)\n",
+                median(wall), median(cpu), *std::min_element(cpu.begin(), cpu.end()),
+                *std::max_element(cpu.begin(), cpu.end()), reps, right);
+}
+
+void bench_causal_pass(int reps)
+{
+    Expected<TabularMdp> mdp = onion_mdp(OM_START_CONVEYOR_EMPTY_LIST);
+    Expected<std::vector<Behaviour>> bs = load_behaviours("");
+    std::vector<Policy> pols;
+    for (const Behaviour &b : *bs)
+        pols.push_back(optimal_policy(*mdp, b.theta)->policy);
+    Expected<std::vector<Trajectory>> demos = sample_demonstrations(*mdp, pols, 64, 50, 7);
+    CausalMaxEnt c(*mdp);
+    c.prepare(*demos);
+    Eigen::VectorXd th = (*bs)[0].theta, w = Eigen::VectorXd::Ones(64);
+    std::vector<double> t;
+    double sink = 0;
+    for (int rep = 0; rep < reps; ++rep) {
+        auto t0 = Clock::now();
+        for (int k = 0; k < 100; ++k) {
+            th(0) += 1e-9;
+            c.backward(th);
+            sink += c.log_likelihoods()(0) + c.gradient(w)(0);
+        }
+        t.push_back(std::chrono::duration<double>(Clock::now() - t0).count() / 100);
+    }
+    std::printf("causal MaxEnt evaluation on the onion MDP (backward + log-lik + gradient, 50 steps, 64 demos): "
+                "median %.1f us%s\n", 1e6 * median(t), sink == 12345 ? " " : "");
+}
+
+void bench_bandwidth(int S, int reps)
+{
+    const int A = 8, succ = 3, K = 4, T = 50;
+    std::printf("building synthetic MDP: %d states, %d actions, %d successors, %d features ...\n", S, A, succ, K);
+    std::fflush(stdout);
+    TabularMdp m = synthetic(S, A, succ, K, 99);
+    const double nnz = (double)m.num_nonzeros(), rows = m.num_rows();
+    Eigen::VectorXd theta = Eigen::VectorXd::LinSpaced(K, -0.5, 0.5);
+    TrajectoryMaxEnt eng(m);
+    // Warm up (allocations, page faults) outside the timing.
+    eng.backward(theta, T);
+    Eigen::VectorXd f = eng.expected_features(m.start, T);
+    std::vector<double> tb, tf;
+    for (int rep = 0; rep < reps; ++rep) {
+        auto t0 = Clock::now();
+        eng.backward(theta, T);
+        auto t1 = Clock::now();
+        f = eng.expected_features(m.start, T);
+        auto t2 = Clock::now();
+        tb.push_back(std::chrono::duration<double>(t1 - t0).count());
+        tf.push_back(std::chrono::duration<double>(t2 - t1).count());
+    }
+    // Compulsory traffic per step (gathers and scatters counted as one 8-byte access):
+    // backward: weight 8 + column 4 + gathered W 8 per nonzero, row pointer 4 per row,
+    //           write + rescale 24 per state;
+    // forward:  column 4 + weight 8 + gathered W 8 + occupancy read/write 16 + scattered
+    //           d read/write 16 per nonzero, row pointer 4 per row, d, W_k, clear 24 per state.
+    // Setup outside the step loop (exp of theta.phi, features of the occupancy) is timed but not counted.
+    double bytes_b = T * (20.0 * nnz + 4.0 * rows + 24.0 * S);
+    double bytes_f = T * (52.0 * nnz + 4.0 * rows + 24.0 * S);
+    double bw = (bytes_b + bytes_f) / (median(tb) + median(tf)) / 1e9;
+    // Streaming copy of a buffer as large as the MDP's nonzero values.
+    size_t n = (size_t)nnz;
+    std::vector<double> src(n, 1.0), dst(n, 0.0);
+    std::vector<double> tc;
+    for (int rep = 0; rep < std::max(3, reps); ++rep) {
+        auto t0 = Clock::now();
+        std::memcpy(dst.data(), src.data(), n * sizeof(double));
+        tc.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+        src[rep % n] += dst[(rep * 7) % n];
+    }
+    double copy_bw = 2.0 * n * sizeof(double) / median(tc) / 1e9;
+    std::printf("trajectory soft VI, %d steps, %.0f nonzeros: backward median %.3f s, forward median %.3f s "
+                "(%d runs); effective bandwidth %.2f GB/s\n",
+                T, nnz, median(tb), median(tf), reps, bw);
+    std::printf("streaming copy (memcpy, %.0f MB): %.2f GB/s (read + write)\n", n * 8.0 / 1e6, copy_bw);
+    std::printf("ratio soft VI / copy: %.2f (target >= 0.33); check sum %.6g\n", bw / copy_bw, f.sum());
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    int states = 1000000, reps = 5;
+    bool large = true;
+    for (int i = 1; i < argc; ++i) {
+        std::string a = argv[i];
+        if (a == "--states" && i + 1 < argc)
+            states = std::atoi(argv[++i]);
+        else if (a == "--repeats" && i + 1 < argc)
+            reps = std::atoi(argv[++i]);
+        else if (a == "--no-large")
+            large = false;
+        else {
+            std::fprintf(stderr,
+                         "usage: memtirl_learner_bench [--states S] [--repeats R] [--no-large]\n"
+                         "prints medians of ME-MTIRL (64 demos), the causal pass, and the soft-VI\n"
+                         "bandwidth on a synthetic MDP of S states (default 1000000) vs memcpy\n");
+            return 2;
+        }
+    }
+    if (states < 10 || reps < 1)
+        return 2;
+    bench_memtirl(reps);
+    bench_causal_pass(reps);
+    if (large)
+        bench_bandwidth(states, reps);
+    return 0;
+}

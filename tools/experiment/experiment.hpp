@@ -1,0 +1,54 @@
+// The ILE experiment: demonstrations per (N, seed), every method on the same
+// demonstrations, metrics per run (private to memtirl-experiment).
+#ifndef MEMTIRL_EXPERIMENT_HPP
+#define MEMTIRL_EXPERIMENT_HPP
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "memtirl/learner/method.hpp"
+#include "memtirl/learner/model_file.hpp"
+#include "memtirl/learner/tabular_mdp.hpp"
+
+namespace memtirl::experiment {
+
+struct Config {
+    std::vector<learner::Behaviour> experts;
+    std::vector<std::string> methods;
+    std::vector<int> sizes;
+    int seeds = 10;
+    int steps = 50;
+    int threads = 2;
+    int max_clusters = 6;
+    std::map<std::string, std::map<std::string, double>> params; ///< per method
+};
+
+struct Run {
+    std::string method;
+    int n = 0;
+    int seed = 0;
+    bool ok = false;
+    std::string error;
+    double ile = 0, ile_pct = 0, ile_all = 0, ile_all_pct = 0, ile_start = 0;
+    int ile_states = 0;
+    int clusters = 0;
+    double ari = 0;
+    double seconds = 0;
+    int iterations = 0;
+    double objective = 0;
+};
+
+/** Seed of the demonstrations of (n, seed); the same for every method. */
+uint64_t demo_seed(int n, int seed);
+
+/** Runs every (method, n, seed) on cfg.threads threads; results come back in
+ *  the order method, n, seed whatever the scheduling. progress(done, total,
+ *  last) is called under a lock after each run. */
+std::vector<Run> run_experiment(const learner::TabularMdp &mdp, const Config &cfg,
+                                const std::function<void(int, int, const Run &)> &progress);
+
+} // namespace memtirl::experiment
+#endif
