@@ -81,7 +81,8 @@ int ex_world_from_msg(const memtirl_world_state_t *m, ex_world_t *out, char *err
     w.held_onion = m->held_onion;
     w.list_status = m->list_status;
     w.list_length = m->list_length;
-    memcpy(w.blemished_list, m->blemished_list, sizeof(int32_t) * (size_t)m->list_length);
+    if (m->list_length > 0) /* an empty list decodes to NULL */
+        memcpy(w.blemished_list, m->blemished_list, sizeof(int32_t) * (size_t)m->list_length);
     *out = w;
     return 0;
 }

@@ -198,17 +198,20 @@ int main(int argc, char **argv)
         return 2;
     const char *cmd = argv[1];
     if (!strcmp(cmd, "wait") && argc == 4) {
-        lcm_subscribe(p.lcm, argv[2], on_any, &p);
+        lcm_subscription_t *sub = lcm_subscribe(p.lcm, argv[2], on_any, &p);
         double end = now_s() + atof(argv[3]);
         while (!p.got_any && now_s() < end)
             pump(&p, 0.05);
+        lcm_unsubscribe(p.lcm, sub);
         lcm_destroy(p.lcm);
         return p.got_any ? 0 : 1;
     }
     if (!strcmp(cmd, "demos") && argc == 4) {
         int want = atoi(argv[2]);
-        memtirl_demonstration_t_subscribe(p.lcm, "DEMONSTRATION", on_demo, &p);
-        memtirl_demonstration_label_t_subscribe(p.lcm, "DEMONSTRATION_LABEL", on_label, &p);
+        memtirl_demonstration_t_subscription_t *s1 =
+            memtirl_demonstration_t_subscribe(p.lcm, "DEMONSTRATION", on_demo, &p);
+        memtirl_demonstration_label_t_subscription_t *s2 =
+            memtirl_demonstration_label_t_subscribe(p.lcm, "DEMONSTRATION_LABEL", on_label, &p);
         double end = now_s() + atof(argv[3]);
         while ((p.ndemos < want || p.nlabel_matched < p.ndemos) && now_s() < end)
             pump(&p, 0.1);
@@ -218,11 +221,14 @@ int main(int argc, char **argv)
             if (p.behaviour_count[k])
                 printf(" %d:%d", k, p.behaviour_count[k]);
         printf("\n");
+        memtirl_demonstration_t_unsubscribe(p.lcm, s1);
+        memtirl_demonstration_label_t_unsubscribe(p.lcm, s2);
         lcm_destroy(p.lcm);
         return p.ndemos >= want && p.nvalid == p.ndemos && p.nlabel_matched == p.ndemos ? 0 : 1;
     }
     if (!strcmp(cmd, "bad-models") && argc == 2) {
-        memtirl_executor_status_t_subscribe(p.lcm, "EXECUTOR_STATUS", on_status, &p);
+        memtirl_executor_status_t_subscription_t *sub =
+            memtirl_executor_status_t_subscribe(p.lcm, "EXECUTOR_STATUS", on_status, &p);
         for (int kind = 0; kind <= 6; ++kind) {
             publish_model(&p, kind);
             pump(&p, 1.2);
@@ -231,6 +237,7 @@ int main(int argc, char **argv)
         double end = now_s() + 5;
         while ((!p.have_status || p.status.model_id != 777) && now_s() < end)
             pump(&p, 0.1);
+        memtirl_executor_status_t_unsubscribe(p.lcm, sub);
         lcm_destroy(p.lcm);
         if (!p.have_status) {
             printf("no EXECUTOR_STATUS\n");
@@ -241,10 +248,12 @@ int main(int argc, char **argv)
         return p.status.model_id == 777 && p.status.models_rejected >= 6 ? 0 : 1;
     }
     if (!strcmp(cmd, "status") && argc == 4) {
-        memtirl_executor_status_t_subscribe(p.lcm, "EXECUTOR_STATUS", on_status, &p);
+        memtirl_executor_status_t_subscription_t *sub =
+            memtirl_executor_status_t_subscribe(p.lcm, "EXECUTOR_STATUS", on_status, &p);
         double end = now_s() + atof(argv[3]);
         while (!p.have_status && now_s() < end)
             pump(&p, 0.1);
+        memtirl_executor_status_t_unsubscribe(p.lcm, sub);
         lcm_destroy(p.lcm);
         if (!p.have_status)
             return 1;
