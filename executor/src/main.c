@@ -1262,8 +1262,10 @@ out:
     fprintf(stderr,
             "memtirl-executor: steps %" PRId64 ", commands %" PRId64 ", demonstrations %" PRId64
             ", result timeouts %" PRId64 ", failed %" PRId64 ", unmodelled %" PRId64
-            ", resyncs %" PRId64 ", simulator restarts %" PRId64 ", rejected %" PRId64 "\n",
+            ", resyncs %" PRId64 ", simulator restarts %" PRId64 ", inadmissible %" PRId64
+            ", rejected %" PRId64 "\n",
             st.steps, st.commands_sent, st.demonstrations_published, st.results_timed_out,
-            st.results_failed, st.unmodelled, st.resyncs, st.sim_restarts, st.messages_rejected);
+            st.results_failed, st.unmodelled, st.resyncs, st.sim_restarts,
+            st.inadmissible_actions, st.messages_rejected);
     return rc;
 }

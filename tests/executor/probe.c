@@ -12,6 +12,9 @@
  *       apart so that each rejection is logged, then one valid model with
  *       model_id 777; then waits for an EXECUTOR_STATUS that shows model 777
  *       and prints its models_rejected; exit 0 if it is at least 6
+ *   executor-probe spoil-model IN OUT
+ *       copies the model file IN to OUT with behaviour 0's table replaced by
+ *       an action that is not admissible, in every state that has one
  *   executor-probe status FIELD TIMEOUT
  *       prints FIELD (sim_restarts, demonstrations_published, models_rejected,
  *       unmodelled_transitions) of the next EXECUTOR_STATUS
@@ -246,6 +249,37 @@ int main(int argc, char **argv)
         printf("model_id %" PRId64 " models_rejected %" PRId64 "\n", p.status.model_id,
                p.status.models_rejected);
         return p.status.model_id == 777 && p.status.models_rejected >= 6 ? 0 : 1;
+    }
+    if (!strcmp(cmd, "spoil-model") && argc == 4) {
+        lcm_destroy(p.lcm);
+        static unsigned char buf[1 << 20];
+        FILE *f = fopen(argv[2], "rb");
+        if (!f)
+            return 2;
+        size_t n = fread(buf, 1, sizeof buf, f);
+        fclose(f);
+        memtirl_learned_model_t m;
+        if (memtirl_learned_model_t_decode(buf, 0, (int)n, &m) < 0 || m.num_behaviours < 1)
+            return 2;
+        int spoiled = 0;
+        for (int s = 0; s < m.behaviours[0].num_states && s < OM_NUM_STATES; ++s)
+            for (int a = 0; a < OM_NUM_ACTIONS; ++a)
+                if (!om_action_admissible(s, a)) {
+                    m.behaviours[0].policy[s] = (int8_t)a;
+                    spoiled++;
+                    break;
+                }
+        int size = memtirl_learned_model_t_encoded_size(&m);
+        unsigned char *out = malloc((size_t)size);
+        memtirl_learned_model_t_encode(out, 0, size, &m);
+        memtirl_learned_model_t_decode_cleanup(&m);
+        f = fopen(argv[3], "wb");
+        int ok = f && fwrite(out, 1, (size_t)size, f) == (size_t)size;
+        if (f)
+            fclose(f);
+        free(out);
+        printf("spoiled %d states\n", spoiled);
+        return ok ? 0 : 2;
     }
     if (!strcmp(cmd, "status") && argc == 4) {
         memtirl_executor_status_t_subscription_t *sub =
