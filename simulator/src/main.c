@@ -303,7 +303,8 @@ static void usage(FILE *f)
             "  --onions N                 onions per batch, 1..%d (default %d)\n"
             "  --blemished-ratio R        share of blemished onions in a batch (default %.2f)\n"
             "  --batch-window S           simulated seconds a batch stays on the belt (default %.1f)\n"
-            "  --batches N                number of batches, 0 = unlimited (default 0)\n"
+            "  --batches N                number of batches, 0 = unlimited (default 0); after the last\n"
+            "                             one the world is empty (at speed 0 the clock then stops)\n"
             "  --belt-speed V             belt speed, m/s (default %.3f)\n"
             "  --step S                   physics step, s (default %.3f)\n"
             "  --joint-speed-scale K      multiplies every joint velocity limit (default %.1f)\n"
@@ -502,7 +503,11 @@ int main(int argc, char **argv)
         double now = wall_now();
         int timeout_ms = 100;
         if (!a.paused) {
-            if (a.speed == 0.0) {
+            if (a.speed == 0.0 && sim_finished(a.sim) && !sim_arm_busy(a.sim)) {
+                /* The last batch is over and the arm idle: nothing would
+                 * happen, so do not burn a core simulating it. */
+                reanchor(&a);
+            } else if (a.speed == 0.0) {
                 /* As fast as possible, but look at LCM every 5 ms. */
                 const double until = now + 0.005;
                 int k = 0;

@@ -245,7 +245,7 @@ void sim_config_default(sim_config_t *c)
     c->step = 0.001;
     c->onions_per_batch = 8;
     c->blemished_ratio = 0.5;
-    c->batch_window = 42.0;
+    c->batch_window = 46.0;
     c->num_batches = 0;
     c->belt_speed = 0.004;
     c->joint_speed_scale = 1.0;
@@ -255,7 +255,7 @@ void sim_config_default(sim_config_t *c)
     c->roll_view_cos = 0.2;
     c->roll_min_visible = 0.2;
     c->roll_miss_rate = 0.05;
-    c->roll_false_positive_rate = 0.30;
+    c->roll_false_positive_rate = 0.33;
     c->inspect_error_rate = 0.02;
     c->octomap_resolution = 0.01;
     c->octomap_period = 5.0;
