@@ -333,7 +333,7 @@ int main(int argc, char **argv)
                  "set output 'ile.png'\n"
                  "set title 'Mean ILE vs number of demonstrations (%d seeds; mean 0 drawn at 1e-4)'\n"
                  "set xlabel 'number of demonstrations'\nset ylabel 'ILE'\n"
-                 "set logscale x 2\nset logscale y\nset yrange [1e-4:*]\nset grid\nset key top right\n"
+                 "set logscale x 2\nset logscale y\nset yrange [5e-5:*]\nset grid\nset key top right\n"
                  "plot ",
                  cfg.seeds);
     for (size_t k = 0; k < cfg.methods.size(); ++k)

@@ -16,6 +16,7 @@
 #include "memtirl/learner/tabular_mdp.hpp"
 
 extern "C" {
+#include "memtirl/mdp_file.h"
 #include "memtirl/onion_mdp.h"
 }
 
@@ -28,6 +29,7 @@ void usage(FILE *out)
     std::fprintf(out,
         "usage: memtirl-solve (--mdp FILE | --onion) --theta w1,...,wK [--steps T] [--discount G]\n"
         "       memtirl-solve [--mdp FILE | --onion] --experts FILE --model-out PATH\n"
+        "       memtirl-solve --onion [--start MODE] --export-mdp PATH\n"
         "\n"
         "Solves a tabular MDP for the linear reward theta . phi(s,a,s') and prints JSON:\n"
         "  soft_policy              pi_0(a|s) of finite-horizon soft (maximum causal entropy)\n"
@@ -54,6 +56,8 @@ void usage(FILE *out)
         "                    published pair; with --model-out writes their model file\n"
         "  --model-out PATH  where to write the LCM-encoded memtirl.learned_model_t of the experts\n"
         "                    (one behaviour per expert, its optimal policy table, equal mixture)\n"
+        "  --export-mdp PATH write the built-in onion MDP (with --start) in the exported JSON\n"
+        "                    format, e.g. to load it into another IRL library\n"
         "  -h, --help        this text\n"
         "\n"
         "exit codes: 0 success, 1 solver or I/O failure, 2 bad usage or input\n");
@@ -87,7 +91,7 @@ void print_vector(const Eigen::VectorXd &v)
 
 int main(int argc, char **argv)
 {
-    std::string mdp_path, experts, model_out, start_name = "conveyor-empty-list";
+    std::string mdp_path, experts, model_out, export_path, start_name = "conveyor-empty-list";
     std::vector<double> theta_list;
     bool have_theta = false;
     int steps = -1;
@@ -97,6 +101,7 @@ int main(int argc, char **argv)
         {"start", required_argument, nullptr, 'S'},   {"theta", required_argument, nullptr, 't'},
         {"steps", required_argument, nullptr, 'T'},   {"discount", required_argument, nullptr, 'g'},
         {"experts", required_argument, nullptr, 'e'}, {"model-out", required_argument, nullptr, 'M'},
+        {"export-mdp", required_argument, nullptr, 'X'},
         {"help", no_argument, nullptr, 'h'},          {nullptr, 0, nullptr, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", longopts, nullptr)) != -1) {
@@ -132,6 +137,7 @@ int main(int argc, char **argv)
         }
         case 'e': experts = optarg; break;
         case 'M': model_out = optarg; break;
+        case 'X': export_path = optarg; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }
@@ -143,6 +149,32 @@ int main(int argc, char **argv)
     if (experts.empty() != model_out.empty()) {
         std::fprintf(stderr, "memtirl-solve: --experts and --model-out go together\n");
         return 2;
+    }
+    if (!export_path.empty()) {
+        if (!mdp_path.empty()) {
+            std::fprintf(stderr, "memtirl-solve: --export-mdp writes the built-in onion MDP; drop --mdp\n");
+            return 2;
+        }
+        int mode = om_start_mode_from_name(start_name.c_str());
+        double start[OM_NUM_STATES];
+        mdp_file_t f;
+        char err[512] = "";
+        if (mode < 0 || om_start_distribution(mode, start) != 0) {
+            std::fprintf(stderr, "memtirl-solve: unknown start mode '%s'\n", start_name.c_str());
+            return 2;
+        }
+        if (mdp_file_from_onion(&f, start, 0.99, steps > 0 ? steps : 50) != 0) {
+            std::fprintf(stderr, "memtirl-solve: cannot build the onion MDP\n");
+            return 1;
+        }
+        int rc = mdp_file_write(export_path.c_str(), &f, err, sizeof err);
+        mdp_file_free(&f);
+        if (rc != 0) {
+            std::fprintf(stderr, "memtirl-solve: %s\n", err);
+            return 1;
+        }
+        if (experts.empty() && !have_theta)
+            return 0;
     }
     if (experts.empty() && !have_theta) {
         usage(stderr);
