@@ -85,7 +85,8 @@ int main(int argc, char **argv)
     sim_config_default(&cfg);
     cfg.onions_per_batch = onions;
     cfg.batch_window = seconds + 1.0; /* the 8 onions stay the whole run */
-    double rtf[100], rtf_cpu[100], idle[100], map_ms[100];
+    double rtf[100], rtf_cpu[100], idle[100], map_ms[1000], map_cpu_ms[1000];
+    int nmap = 0;
     size_t map_bytes = 0, leaves = 0;
     for (int r = 0; r < reps; ++r) {
         cfg.seed = (uint64_t)(r + 1);
@@ -110,10 +111,15 @@ int main(int argc, char **argv)
         for (long k = 0; k < idle_steps; ++k)
             sim_step(sim);
         idle[r] = idle_steps * cfg.step / (now() - t0);
-        t0 = now();
-        sim_update_octomap(sim);
-        const memtirl_workspace_octomap_t *m = sim_octomap_message(sim);
-        map_ms[r] = 1e3 * (now() - t0);
+        const memtirl_workspace_octomap_t *m = NULL;
+        for (int k = 0; k < 10; ++k, ++nmap) {
+            t0 = now();
+            c0 = cpu();
+            sim_update_octomap(sim);
+            m = sim_octomap_message(sim);
+            map_ms[nmap] = 1e3 * (now() - t0);
+            map_cpu_ms[nmap] = 1e3 * (cpu() - c0);
+        }
         map_bytes = m ? (size_t)m->num_bytes : 0;
         leaves = sim_octomap_num_leaves(sim_map(sim));
         sim_destroy(sim);
@@ -121,7 +127,8 @@ int main(int argc, char **argv)
     qsort(rtf, (size_t)reps, sizeof(double), cmp);
     qsort(rtf_cpu, (size_t)reps, sizeof(double), cmp);
     qsort(idle, (size_t)reps, sizeof(double), cmp);
-    qsort(map_ms, (size_t)reps, sizeof(double), cmp);
+    qsort(map_ms, (size_t)nmap, sizeof(double), cmp);
+    qsort(map_cpu_ms, (size_t)nmap, sizeof(double), cmp);
     printf("onions %d, step %.4f s, %d reps of %.0f simulated s\n", onions, cfg.step, reps, seconds);
     printf("real-time factor at speed 0, arm working: median %.1f (min %.1f, max %.1f)\n",
            rtf[reps / 2], rtf[0], rtf[reps - 1]);
@@ -129,7 +136,8 @@ int main(int argc, char **argv)
            rtf_cpu[reps / 2]);
     printf("real-time factor at speed 0, arm idle:    median %.1f\n", idle[reps / 2]);
     printf("full OctoMap update (%.3f m): median %.2f ms (min %.2f, max %.2f), %zu bytes, %zu leaves\n",
-           cfg.octomap_resolution, map_ms[reps / 2], map_ms[0], map_ms[reps - 1], map_bytes, leaves);
+           cfg.octomap_resolution, map_ms[nmap / 2], map_ms[0], map_ms[nmap - 1], map_bytes, leaves);
+    printf("full OctoMap update, CPU time: median %.2f ms (%d updates)\n", map_cpu_ms[nmap / 2], nmap);
     sim_global_shutdown();
     return 0;
 }

@@ -425,13 +425,17 @@ TEST(Robustness, FiveHundredRandomCommands)
                     answered++;
         }
     }
-    steps(s, 70.0); // any running action ends (success, failure or timeout)
+    // Any running action ends (success, failure or timeout) within 70 s.
+    const double t_end = sim_time(s) + 70.0;
+    while (sim_time(s) < t_end)
+        if (sim_step(s) & SIM_EV_RESULT)
+            answered++;
     EXPECT_FALSE(sim_arm_busy(s));
+    EXPECT_EQ(answered, 500) << "every command gets exactly one answer";
     EXPECT_EQ(sim_counters(s)->commands_received, 500);
     EXPECT_GT(started, 0);
     // Still answering properly.
     const auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, -1);
     EXPECT_TRUE(r.status == OK || r.status == MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE ||
                 r.status == MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
-    EXPECT_GE(answered + 1, 400);
 }
