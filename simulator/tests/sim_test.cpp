@@ -286,6 +286,37 @@ TEST(MacroActions, RollRotatesOnionsAndMakesAList)
     EXPECT_EQ(ws.list_status, MEMTIRL_WORLD_STATE_T_LIST_UNAVAILABLE);
 }
 
+TEST(Batches, WindowEndsTheBatchAndTheNextAppears)
+{
+    sim_config_t c = config(2);
+    c.batch_window = 2.0;
+    c.num_batches = 2;
+    SimPtr sim(c);
+    const auto first = ids(sim.s);
+    EXPECT_EQ(sim_ground_truth(sim.s)->batch_id, 1);
+    int ends = 0, starts = 0;
+    while (sim_time(sim.s) < 4.5) {
+        const int ev = sim_step(sim.s);
+        ends += (ev & SIM_EV_BATCH_END) != 0;
+        starts += (ev & SIM_EV_BATCH_START) != 0;
+        if (ev & SIM_EV_BATCH_END) {
+            const memtirl_batch_result_t *b = sim_last_batch_result(sim.s);
+            EXPECT_EQ(b->num_onions, 8);
+            int blem = 0;
+            for (int i = 0; i < b->num_onions; ++i) {
+                blem += b->blemished[i];
+                EXPECT_EQ(b->final_location[i], MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR);
+            }
+            EXPECT_EQ(blem, 4);
+        }
+    }
+    EXPECT_EQ(ends, 2);
+    EXPECT_EQ(starts, 1);
+    EXPECT_TRUE(sim_finished(sim.s));
+    EXPECT_EQ(sim_batch_id(sim.s), 2);
+    EXPECT_EQ(sim_onion_pose(sim.s, first[0], nullptr, nullptr, nullptr), -1);
+}
+
 TEST(MacroActions, RollFailsWithNoOnions)
 {
     sim_config_t c = config();

@@ -22,6 +22,8 @@
 #include "memtirl/sim/octomap_c.h"
 #include "memtirl_arm_command_t.h"
 #include "memtirl_arm_result_t.h"
+#include "memtirl_batch_result_t.h"
+#include "memtirl_ground_truth_t.h"
 #include "memtirl_sim_control_t.h"
 #include "memtirl_sim_status_t.h"
 #include "memtirl_workspace_octomap_t.h"
@@ -408,4 +410,63 @@ TEST(SimProcess, BadOptionsExitWithCodeOne)
     while (sim.running() && now_s() < end)
         usleep(10000);
     EXPECT_EQ(sim.stop(), 1);
+}
+
+namespace {
+struct BatchLog {
+    std::vector<int32_t> truth_batches, result_batches;
+    std::vector<int> truth_blemished, result_blemished, result_onions;
+};
+void on_truth(const lcm_recv_buf_t *rb, const char *, void *u)
+{
+    auto *b = static_cast<BatchLog *>(u);
+    memtirl_ground_truth_t m;
+    if (memtirl_ground_truth_t_decode(rb->data, 0, static_cast<int>(rb->data_size), &m) < 0)
+        return;
+    int n = 0;
+    for (int i = 0; i < m.num_onions; ++i)
+        n += m.blemished[i];
+    b->truth_batches.push_back(m.batch_id);
+    b->truth_blemished.push_back(n);
+    memtirl_ground_truth_t_decode_cleanup(&m);
+}
+void on_batch(const lcm_recv_buf_t *rb, const char *, void *u)
+{
+    auto *b = static_cast<BatchLog *>(u);
+    memtirl_batch_result_t m;
+    if (memtirl_batch_result_t_decode(rb->data, 0, static_cast<int>(rb->data_size), &m) < 0)
+        return;
+    int n = 0;
+    for (int i = 0; i < m.num_onions; ++i)
+        n += m.blemished[i];
+    b->result_batches.push_back(m.batch_id);
+    b->result_blemished.push_back(n);
+    b->result_onions.push_back(m.num_onions);
+    memtirl_batch_result_t_decode_cleanup(&m);
+}
+} // namespace
+
+TEST(SimProcess, BatchesPublishTruthAndResults)
+{
+    Bus bus(7615);
+    BatchLog log;
+    lcm_subscribe(bus.lcm(), "GROUND_TRUTH", on_truth, &log);
+    lcm_subscribe(bus.lcm(), "BATCH_RESULT", on_batch, &log);
+    // A window far longer than the test: every batch end comes from NEW_BATCH.
+    Process sim(sim_args(bus, {"--speed", "0", "--batch-window", "3000", "--batches", "3", "--onions", "6"}),
+                log_path("batches"));
+    ASSERT_TRUE(bus.wait_for([&] { return bus.status.n > 0 && !log.truth_batches.empty(); }, 15));
+    for (size_t k = 1; k <= 3; ++k) {
+        bus.send_control(MEMTIRL_SIM_CONTROL_T_COMMAND_NEW_BATCH);
+        ASSERT_TRUE(bus.wait_for([&] { return log.result_batches.size() >= k; }, 10));
+    }
+    ASSERT_TRUE(bus.wait_for([&] { return bus.ws.num_onions == 0; }, 5)) << "the run should be over";
+    ASSERT_GE(log.truth_batches.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+        EXPECT_EQ(log.result_batches[i], static_cast<int32_t>(i + 1));
+        EXPECT_EQ(log.result_onions[i], 6);
+        EXPECT_EQ(log.result_blemished[i], 3);
+        EXPECT_EQ(log.truth_blemished[i], 3);
+    }
+    EXPECT_EQ(sim.stop(), 0);
 }
