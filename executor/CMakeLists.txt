@@ -12,3 +12,8 @@ if(MEMTIRL_BUILD_TESTS)
   target_link_libraries(executor_tests PRIVATE memtirl_executor GTest::gtest_main)
   gtest_discover_tests(executor_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endif()
+
+if(MEMTIRL_BUILD_BENCHMARKS)
+  add_executable(executor_bench bench/executor_bench.cpp)
+  target_link_libraries(executor_bench PRIVATE memtirl_executor benchmark::benchmark)
+endif()

@@ -167,7 +167,7 @@ static void report(executor_t *st, const char *fmt, ...)
     vsnprintf(st->last_error, sizeof st->last_error, fmt, ap);
     va_end(ap);
     int64_t t = now_us();
-    if (t - st->last_log_us >= 1000000) {
+    if (st->opt.verbose || t - st->last_log_us >= 1000000) {
         if (st->logs_suppressed)
             fprintf(stderr, "memtirl-executor: (%" PRId64 " similar messages suppressed)\n",
                     st->logs_suppressed);
@@ -647,6 +647,8 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         st->demo_active = 1;
     }
 
+    const int32_t batch_at_s = st->world.batch_id;
+    const int64_t run_at_s = st->world.run_id;
     int replaced = 0;
     int a = ex_policy_action(b, s, &st->rng_policy, &replaced);
     if (replaced) {
@@ -763,6 +765,12 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
     ex_focus_update(&st->focus, &st->world);
     if (ex_demo_append(&st->demo, a, s2) != 0) {
         char n1[96], n2[96];
+        if (st->world.batch_id != batch_at_s || st->world.run_id != run_at_s) {
+            /* the batch ended while the command was on its way */
+            info(st, "batch changed during %s: new segment", om_action_name(a));
+            resync(st);
+            return STEP_BREAK;
+        }
         st->unmodelled++;
         report(st, "unmodelled transition %s -%s-> %s", om_state_name(s, n1, sizeof n1),
                om_action_name(a), om_state_name(s2, n2, sizeof n2));
@@ -980,7 +988,8 @@ static void usage(FILE *f)
 "  --max-failures N       consecutive failed actions before the segment ends and the\n"
 "                         executor waits for the next batch (default 10)\n"
 "  --demo-id-base N       first demo_id (default: wall-clock microseconds at start)\n"
-"  --verbose              log every demonstration, batch and failed command\n"
+"  --verbose              log every demonstration, batch, failed command and error\n"
+"                         (errors are otherwise printed at most once a second)\n"
 "  --help                 this text\n"
 "\n"
 "Channels:\n"
