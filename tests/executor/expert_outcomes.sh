@@ -10,11 +10,21 @@ source "$(dirname "$0")/common.sh"
 make_expert_model
 start_sim sim --seed 1
 OUT=$WORK/$TEST.table
+"$PROBE" outcomes 2 600 >"$WORK/$TEST.outcomes" 2>"$WORK/$TEST.probe.log" &
+PROBE_PID=$!
+PIDS+=($PROBE_PID)
 "$EXE" --mode evaluate --model "$MODEL" --batches 3 --seed 4 --verbose >"$OUT" \
        2>"$WORK/$TEST.executor.log" </dev/null
 rc=$?
 cat "$OUT"
 [ $rc -eq 0 ] || fail "executor exit code $rc"
+wait $PROBE_PID || fail "no SORT_OUTCOME for each behaviour"
+# the published outcomes are the printed table
+for b in pick-inspect-place roll-pick-place; do
+  pub=$(grep "^$b " "$WORK/$TEST.outcomes")
+  printed=$(grep "^$b " "$OUT" | awk '{print $1, $2, $3, $4, $5}')
+  [ "$pub" = "$printed" ] || fail "SORT_OUTCOME '$pub' differs from the table '$printed'"
+done
 row() { grep "^$1 " "$OUT"; }
 read -r _ PTP PFP PFN PTN _ <<<"$(row pick-inspect-place)"
 read -r _ RTP RFP RFN RTN _ <<<"$(row roll-pick-place)"

@@ -12,6 +12,8 @@
  *       apart so that each rejection is logged, then one valid model with
  *       model_id 777; then waits for an EXECUTOR_STATUS that shows model 777
  *       and prints its models_rejected; exit 0 if it is at least 6
+ *   executor-probe outcomes N TIMEOUT
+ *       prints "NAME TP FP FN TN" for each of N SORT_OUTCOME messages
  *   executor-probe spoil-model IN OUT
  *       copies the model file IN to OUT with behaviour 0's table replaced by
  *       an action that is not admissible, in every state that has one
@@ -37,6 +39,7 @@
 #include "memtirl_demonstration_t.h"
 #include "memtirl_executor_status_t.h"
 #include "memtirl_learned_model_t.h"
+#include "memtirl_sort_outcome_t.h"
 
 #define MAX_DEMOS 1000
 
@@ -121,6 +124,19 @@ static void on_label(const lcm_recv_buf_t *rbuf, const char *ch,
             if (l->behaviour >= 0 && l->behaviour < 16)
                 p->behaviour_count[l->behaviour]++;
         }
+}
+
+static int g_outcomes;
+
+static void on_outcome(const lcm_recv_buf_t *rbuf, const char *ch, const memtirl_sort_outcome_t *o,
+                       void *user)
+{
+    (void)rbuf;
+    (void)ch;
+    (void)user;
+    printf("%s %d %d %d %d\n", o->behaviour_name, o->tp, o->fp, o->fn, o->tn);
+    fflush(stdout);
+    g_outcomes++;
 }
 
 static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const memtirl_executor_status_t *s,
@@ -249,6 +265,16 @@ int main(int argc, char **argv)
         printf("model_id %" PRId64 " models_rejected %" PRId64 "\n", p.status.model_id,
                p.status.models_rejected);
         return p.status.model_id == 777 && p.status.models_rejected >= 6 ? 0 : 1;
+    }
+    if (!strcmp(cmd, "outcomes") && argc == 4) {
+        memtirl_sort_outcome_t_subscription_t *sub =
+            memtirl_sort_outcome_t_subscribe(p.lcm, "SORT_OUTCOME", on_outcome, &p);
+        double end = now_s() + atof(argv[3]);
+        while (g_outcomes < atoi(argv[2]) && now_s() < end)
+            pump(&p, 0.1);
+        memtirl_sort_outcome_t_unsubscribe(p.lcm, sub);
+        lcm_destroy(p.lcm);
+        return g_outcomes >= atoi(argv[2]) ? 0 : 1;
     }
     if (!strcmp(cmd, "spoil-model") && argc == 4) {
         lcm_destroy(p.lcm);
