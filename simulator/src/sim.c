@@ -1678,7 +1678,10 @@ static int onion_disturbed(const sim_t *s, const onion_t *o)
 {
     const dReal *p = dBodyGetPosition(o->body);
     const dReal *pp = dBodyGetPosition(s->arm.body[NJ - 1]);
-    if (fabs(pp[0] - p[0]) < PALM_HX + 0.12 && fabs(pp[1] - p[1]) < PALM_HY + 0.12 && pp[2] - p[2] < 0.16)
+    /* The palm moves at most 5 mm between two checks (10 steps): a 3 cm
+     * margin around its footprint wakes an onion before it is touched. */
+    if (fabs(pp[0] - p[0]) < PALM_HX + SIM_ONION_RADIUS + 0.03 &&
+        fabs(pp[1] - p[1]) < PALM_HY + SIM_ONION_RADIUS + 0.03 && pp[2] - p[2] < SIM_ONION_RADIUS + 0.08)
         return 1;
     for (int i = 0; i < s->nonions; ++i) {
         const onion_t *c = &s->onions[i];
