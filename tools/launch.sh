@@ -21,6 +21,7 @@ port=7667
 experts="$here/config/experts.ini"
 eval_batches=3
 skip_build=0
+log_world=0
 
 usage() {
   cat <<USAGE
@@ -40,6 +41,8 @@ options:
                     (default out/run-YYYYmmdd-HHMMSS)
   --build DIR       build folder (default build/)
   --no-build        do not install packages or build; use the existing build folder
+  --log-world       also record WORLD_STATE (large: it runs at the simulator's
+                    fixed rate, many times real time at speed 0)
   --keep            leave the processes running for inspection when done
                     (Ctrl-C then stops them)
   -h, --help        this text
@@ -63,6 +66,7 @@ while [ $# -gt 0 ]; do
     --build) build="$2"; shift 2 ;;
     --no-build) skip_build=1; shift ;;
     --keep) keep=1; shift ;;
+    --log-world) log_world=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch: unknown option '$1'" >&2; usage >&2; exit 1 ;;
   esac
@@ -188,8 +192,12 @@ say "run folder $out; LCM $url"
 
 # WORLD_STATE runs at the simulator's fixed rate, tens of times real time at
 # speed 0: recording it would dominate the log, so the logger skips it.
-start_proc logger lcm-logger --lcm-url="$url" --force --quiet --invert-channels \
-  --channel='WORLD_STATE' "$out/memtirl.lcmlog"
+if [ "$log_world" -eq 1 ]; then
+  start_proc logger lcm-logger --lcm-url="$url" --force --quiet "$out/memtirl.lcmlog"
+else
+  start_proc logger lcm-logger --lcm-url="$url" --force --quiet --invert-channels \
+    --channel='WORLD_STATE' "$out/memtirl.lcmlog"
+fi
 start_proc sim "$bin/memtirl-sim" --lcm-url "$url" --speed "$speed" --seed 1
 start_proc learner "$bin/memtirl-learner" --lcm-url "$url" --store "$out/store" \
   --experts "$experts" --evaluate-labels
@@ -213,14 +221,13 @@ grep -E "published|demonstrations" "$out/logs/expert.log" | tail -2 | sed 's/^/ 
 
 table_csv="$out/table1-runs.csv"
 rm -f "$table_csv"
-nbeh=$(grep -c '^\[' "$experts")
 
-evaluate() {  # label, model file, behaviours expected, seed
-  local label="$1" model="$2" count="$3" seed="$4"
+evaluate() {  # label, model file, seed
+  local label="$1" model="$2" seed="$3"
   "$bin/memtirl-sort-table" --lcm-url "$url" --csv "$table_csv" --label "$label" \
-    --seed "$seed" --count "$count" --timeout 1200 >"$out/logs/table-$label-$seed.log" 2>&1 &
+    --seed "$seed" --count-from-model "$model" --timeout 1200 >"$out/logs/table-$label-$seed.log" 2>&1 &
   local tpid=$!
-  "$bin/memtirl-lcm-wait" --lcm-url "$url" --timeout 0.3 NONE >/dev/null 2>&1 || true  # let it subscribe
+  sleep 0.3  # the recorder must be subscribed before the first outcome (tens of seconds away)
   run_step "evaluate-$label-$seed" "$bin/memtirl-executor" --lcm-url "$url" --mode evaluate \
     --model "$model" --batches "$eval_batches" --seed "$seed"
   if ! wait "$tpid"; then
@@ -233,7 +240,7 @@ for m in "${methods[@]}"; do
   "$bin/memtirl-lcm-wait" --lcm-url "$url" --timeout 1800 --save "$out/learned-$m.model" \
     LEARNED_MODEL >"$out/logs/capture-$m.log" 2>&1 &
   cpid=$!
-  "$bin/memtirl-lcm-wait" --lcm-url "$url" --timeout 0.3 NONE >/dev/null 2>&1 || true
+  sleep 0.3  # the capture must be subscribed before the model can be published
   run_step "learn-$m" "$bin/memtirl" learn --lcm-url "$url" --method "$m" --wait --timeout 1800
   wait "$cpid" || { say "no LEARNED_MODEL captured for $m"; exit 4; }
   sed 's/^/    /' "$out/logs/learn-$m.log" | tail -40
@@ -241,12 +248,10 @@ done
 
 for seed in $(seq 1 "$seeds"); do
   say "evaluating the experts (seed $seed, $eval_batches batches each)"
-  evaluate Expert "$out/experts.model" "$nbeh" "$seed"
+  evaluate Expert "$out/experts.model" "$seed"
   for m in "${methods[@]}"; do
-    nlearned=$(grep -m1 -o -E 'behaviours?: *[0-9]+|[0-9]+ behaviours?' "$out/logs/learn-$m.log" | grep -o -E '[0-9]+' || echo 0)
-    [ "$nlearned" -ge 1 ] 2>/dev/null || nlearned=1
-    say "evaluating $m's $nlearned learned behaviour(s) (seed $seed)"
-    evaluate "$m" "$out/learned-$m.model" "$nlearned" "$seed"
+    say "evaluating $m's learned behaviours (seed $seed)"
+    evaluate "$m" "$out/learned-$m.model" "$seed"
   done
 done
 

@@ -12,6 +12,6 @@ add_custom_command(
   VERBATIM)
 set(types_jar ${CMAKE_BINARY_DIR}/share/java/memtirl_lcmtypes.jar)
 file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/bin/memtirl-log-decode CONTENT
-"#!/bin/sh\nexec java -cp '/usr/share/java/lcm.jar:${types_jar}:${jar}' LogDecode \"$@\"\n"
+"#!/bin/sh\nexec java -cp '/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar:${types_jar}:${jar}' LogDecode \"$@\"\n"
   FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 add_custom_target(memtirl_logdecode ALL DEPENDS ${jar} memtirl_lcmtypes_jar)

@@ -40,6 +40,9 @@ public class LogDecode {
             } catch (EOFException e) {
                 break;
             }
+            // LCM's own self-test packets are not application messages.
+            if (ev.channel.equals("LCM_SELF_TEST"))
+                continue;
             Counts c = channels.computeIfAbsent(ev.channel, k -> new Counts());
             if (ev.data.length < 8) {
                 c.failed++;

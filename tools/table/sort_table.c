@@ -12,6 +12,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "memtirl_learned_model_t.h"
 #include "memtirl_sort_outcome_t.h"
 
 typedef struct table_state {
@@ -58,6 +59,27 @@ static void on_outcome(const lcm_recv_buf_t *rbuf, const char *channel,
     st->received++;
 }
 
+/* Number of behaviours in an LCM-encoded learned_model_t file (the executor
+ * publishes one SORT_OUTCOME per behaviour), or -1. */
+static int behaviours_in_model(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return -1;
+    static unsigned char buf[8 << 20];
+    size_t n = fread(buf, 1, sizeof buf, f);
+    int too_big = !feof(f);
+    fclose(f);
+    if (too_big || n == 0)
+        return -1;
+    memtirl_learned_model_t m;
+    if (memtirl_learned_model_t_decode(buf, 0, (int)n, &m) < 0)
+        return -1;
+    int count = m.num_behaviours;
+    memtirl_learned_model_t_decode_cleanup(&m);
+    return count;
+}
+
 static double now_s(void)
 {
     struct timespec ts;
@@ -78,6 +100,9 @@ static void usage(FILE *f)
             "  --label TEXT    first column, e.g. \"Expert\" or \"memtirl\" (no commas)\n"
             "  --seed N        third column (default 0)\n"
             "  --count N       exit after N outcomes (default 0 = until SIGINT/SIGTERM)\n"
+            "  --count-from-model FILE\n"
+            "                  exit after one outcome per behaviour of the learned_model_t\n"
+            "                  in FILE (LCM-encoded bytes)\n"
             "  --timeout SEC   give up after SEC seconds (default 0 = never)\n"
             "  --lcm-url URL   LCM provider (default $LCM_DEFAULT_URL; keep ttl=0)\n"
             "  -h, --help      this text\n\n"
@@ -96,6 +121,7 @@ int main(int argc, char **argv)
         {"csv", required_argument, 0, 'o'},   {"label", required_argument, 0, 'l'},
         {"seed", required_argument, 0, 's'},  {"count", required_argument, 0, 'c'},
         {"timeout", required_argument, 0, 't'}, {"lcm-url", required_argument, 0, 'u'},
+        {"count-from-model", required_argument, 0, 'm'},
         {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
@@ -125,6 +151,14 @@ int main(int argc, char **argv)
             }
             break;
         case 'u': url = optarg; break;
+        case 'm':
+            st.wanted = behaviours_in_model(optarg);
+            if (st.wanted < 1) {
+                fprintf(stderr, "memtirl-sort-table: %s is not a readable learned_model_t with behaviours\n",
+                        optarg);
+                return 1;
+            }
+            break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 1;
         }
@@ -155,7 +189,7 @@ int main(int argc, char **argv)
     int rc = 0;
     while (!g_stop && (st.wanted == 0 || st.received < st.wanted)) {
         if (deadline > 0 && now_s() >= deadline) {
-            fprintf(stderr, "memtirl-sort-table: %d of %d outcomes within %.0f s\n", st.received,
+            fprintf(stderr, "memtirl-sort-table: %d of %d outcomes within %.1f s\n", st.received,
                     st.wanted, timeout);
             rc = 2;
             break;
