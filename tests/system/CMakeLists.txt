@@ -1,0 +1,17 @@
+# Whole-system tests: the real processes through tools/launch.sh, each test
+# on its own LCM port (7671-7679).
+set(run ${CMAKE_CURRENT_BINARY_DIR}/pipeline-run)
+add_test(NAME system.pipeline
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pipeline.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR} ${run} 7671)
+set_tests_properties(system.pipeline PROPERTIES LABELS integration TIMEOUT 900
+                     FIXTURES_SETUP system_run RUN_SERIAL TRUE)
+add_test(NAME system.log_decodes_every_channel
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/log_decodes.sh ${CMAKE_BINARY_DIR} ${run})
+set_tests_properties(system.log_decodes_every_channel PROPERTIES LABELS integration TIMEOUT 120
+                     FIXTURES_REQUIRED system_run)
+add_test(NAME system.replay_gives_same_model
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/replay.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR} ${run} 7672)
+set_tests_properties(system.replay_gives_same_model PROPERTIES LABELS integration TIMEOUT 600
+                     FIXTURES_REQUIRED system_run)
