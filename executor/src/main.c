@@ -217,8 +217,12 @@ static void on_world(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         report(st, "WORLD_STATE dropped: %s", why);
         return;
     }
-    if (st->have_world && w.run_id == st->world.run_id && w.seq <= st->world.seq)
-        return; /* reordered or duplicated datagram: keep the newer state */
+    /* A reordered or duplicated datagram is older than what we hold. Once the
+     * simulator is considered lost anything goes: a restarted simulator can
+     * reuse the run_id and start its seq again at 0. */
+    if (st->have_world && !st->sim_silent && w.run_id == st->world.run_id &&
+        w.seq <= st->world.seq)
+        return;
     /* An interruption is counted once whether it shows as silence, as a new
      * run_id, or both. */
     if (st->have_world && w.run_id != st->run_id) {
