@@ -49,6 +49,10 @@ typedef struct app {
     int map_dirty;
     /* wall/sim anchors for finite speed */
     double anchor_wall, anchor_sim;
+    /* At speed 0 an idle arm's clock runs at real time until this wall time
+     * (see settle()); idle_realtime is that window's length. */
+    double settle_until, idle_realtime;
+    double effective_speed; /* the speed the last loop turn ran at */
     double start_wall;
     double next_status, last_status_wall, last_status_sim;
     double next_map_pub;
@@ -184,6 +188,18 @@ static void reanchor(app_t *a)
     a->anchor_sim = sim_time(a->sim);
 }
 
+/* Something happened that a controller reacts to (a result, a new batch, a
+ * reset, a command). At speed 0, simulated time would otherwise race on at
+ * the real-time factor while the controller decides, so its few milliseconds
+ * of latency would cost seconds of the batch window and outcomes would depend
+ * on machine load. For a short window the idle clock therefore runs at real
+ * time, as it would on a workcell; after it (a controller that waits for the
+ * batch to end) the clock runs as fast as possible again. */
+static void settle(app_t *a)
+{
+    a->settle_until = wall_now() + a->idle_realtime;
+}
+
 static void on_arm_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     (void)channel;
@@ -195,6 +211,7 @@ static void on_arm_command(const lcm_recv_buf_t *rbuf, const char *channel, void
         return;
     }
     memtirl_arm_result_t res;
+    settle(a);
     if (sim_command(a->sim, cmd.command_id, cmd.action, cmd.target_onion, &res) == 1) {
         publish_result(a, &res);
         if (res.status == MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND)
@@ -225,6 +242,7 @@ static void on_sim_control(const lcm_recv_buf_t *rbuf, const char *channel, void
             break;
         }
         reanchor(a);
+        settle(a);
         a->map_dirty = 1;
         publish_truth(a);
         publish_world_state(a);
@@ -256,6 +274,7 @@ static void on_sim_control(const lcm_recv_buf_t *rbuf, const char *channel, void
         publish_batch(a);
         if (!sim_finished(a->sim))
             publish_truth(a);
+        settle(a);
         publish_world_state(a);
         break;
     default:
@@ -277,6 +296,8 @@ static void handle_events(app_t *a, int ev)
         publish_result(a, sim_last_result(a->sim));
     if (ev & SIM_EV_OCTOMAP)
         a->map_dirty = 1;
+    if (ev & (SIM_EV_RESULT | SIM_EV_BATCH_START))
+        settle(a);
     /* WORLD_STATE follows the simulated rate, but at most 100 Hz of wall
      * time when running faster than real time (receivers would drown);
      * results and batch changes always get one at once. */
@@ -299,6 +320,10 @@ static void usage(FILE *f)
             "                             use ttl=0, e.g. udpm://239.255.76.67:7667?ttl=0)\n"
             "  --seed N                   seed of the run (default %llu)\n"
             "  --speed S                  1 = real time, 0 = as fast as possible, else S x real time (default 1)\n"
+            "  --idle-realtime SEC        at speed 0, after a result, a command, a new batch or a reset,\n"
+            "                             an idle arm's clock runs at real time for SEC wall seconds, so a\n"
+            "                             controller's latency costs what it would on a workcell, not the\n"
+            "                             real-time factor times more (default 0.5; 0 = never)\n"
             "  --paused                   start paused (SIM_CONTROL RESUME starts the clock)\n"
             "  --onions N                 onions per batch, 1..%d (default %d)\n"
             "  --blemished-ratio R        share of blemished onions in a batch (default %.2f)\n"
@@ -352,7 +377,7 @@ static int parse_double(const char *s, double *out)
 enum {
     O_URL = 256, O_SEED, O_SPEED, O_PAUSED, O_ONIONS, O_RATIO, O_WINDOW, O_BATCHES, O_BELT, O_STEP,
     O_JSCALE, O_CSPEED, O_BMIN, O_BMAX, O_VCOS, O_VMIN, O_MISS, O_FP, O_IERR, O_RES, O_MPER,
-    O_MPUB, O_WRITE, O_NOPLAN, O_HELP
+    O_MPUB, O_WRITE, O_NOPLAN, O_IDLE_RT, O_HELP
 };
 
 int main(int argc, char **argv)
@@ -382,6 +407,7 @@ int main(int argc, char **argv)
         {"octomap-publish-period", required_argument, 0, O_MPUB},
         {"write-octomap", required_argument, 0, O_WRITE},
         {"no-octomap-planning", no_argument, 0, O_NOPLAN},
+        {"idle-realtime", required_argument, 0, O_IDLE_RT},
         {"help", no_argument, 0, O_HELP},
         {0, 0, 0, 0}};
     sim_config_t cfg;
@@ -389,6 +415,8 @@ int main(int argc, char **argv)
     app_t a;
     memset(&a, 0, sizeof a);
     a.speed = 1.0;
+    a.idle_realtime = 0.5;
+    a.effective_speed = -1.0;
     a.map_publish_period = 2.0;
     const char *url = NULL;
     int c;
@@ -419,6 +447,13 @@ int main(int argc, char **argv)
             a.speed = v;
             break;
         case O_PAUSED: a.paused = 1; break;
+        case O_IDLE_RT:
+            if (v < 0 || v > 60) {
+                fprintf(stderr, "memtirl-sim: --idle-realtime must be in [0, 60] seconds\n");
+                return EXIT_BAD_OPTIONS;
+            }
+            a.idle_realtime = v;
+            break;
         case O_ONIONS: cfg.onions_per_batch = (int)v; break;
         case O_RATIO: cfg.blemished_ratio = v; break;
         case O_WINDOW: cfg.batch_window = v; break;
@@ -503,11 +538,18 @@ int main(int argc, char **argv)
         double now = wall_now();
         int timeout_ms = 100;
         if (!a.paused) {
-            if (a.speed == 0.0 && sim_finished(a.sim) && !sim_arm_busy(a.sim)) {
+            double speed = a.speed;
+            if (speed == 0.0 && !sim_arm_busy(a.sim) && now < a.settle_until)
+                speed = 1.0;
+            if (speed != a.effective_speed) {
+                reanchor(&a);
+                a.effective_speed = speed;
+            }
+            if (speed == 0.0 && sim_finished(a.sim) && !sim_arm_busy(a.sim)) {
                 /* The last batch is over and the arm idle: nothing would
                  * happen, so do not burn a core simulating it. */
                 reanchor(&a);
-            } else if (a.speed == 0.0) {
+            } else if (speed == 0.0) {
                 /* As fast as possible, but look at LCM every 5 ms. */
                 const double until = now + 0.005;
                 int k = 0;
@@ -516,18 +558,18 @@ int main(int argc, char **argv)
                 } while (++k % 16 || wall_now() < until);
                 timeout_ms = 0;
             } else {
-                const double target = a.anchor_sim + a.speed * (now - a.anchor_wall);
+                const double target = a.anchor_sim + speed * (now - a.anchor_wall);
                 long due = (long)floor((target - sim_time(a.sim)) / dt);
                 if (due > (long)(0.25 / dt)) {
                     /* Too far behind (slow machine): drop the backlog rather
                      * than spiral, and report it. */
-                    app_error(&a, "cannot keep up with speed %g; simulated time slips", a.speed);
+                    app_error(&a, "cannot keep up with speed %g; simulated time slips", speed);
                     reanchor(&a);
                     due = (long)(0.25 / dt);
                 }
                 for (long k = 0; k < due && !g_stop; ++k)
                     handle_events(&a, sim_step(a.sim));
-                const double next_due = a.anchor_wall + (sim_time(a.sim) + dt - a.anchor_sim) / a.speed;
+                const double next_due = a.anchor_wall + (sim_time(a.sim) + dt - a.anchor_sim) / speed;
                 const double wait = next_due - wall_now();
                 timeout_ms = wait <= 0 ? 0 : (int)ceil(wait * 1e3);
                 if (timeout_ms > 100)

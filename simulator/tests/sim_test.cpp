@@ -317,6 +317,34 @@ TEST(Batches, WindowEndsTheBatchAndTheNextAppears)
     EXPECT_EQ(sim_onion_pose(sim.s, first[0], nullptr, nullptr, nullptr), -1);
 }
 
+TEST(MacroActions, PlaceAndRollFailWhenTheOnionsVanish)
+{
+    SimPtr sim(config(4));
+    sim_t *s = sim.s;
+    const int32_t id = ids(s).at(1);
+    ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id).status, OK);
+    memtirl_arm_result_t r;
+    ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1, &r), 0);
+    steps(s, 0.5);
+    ASSERT_EQ(sim_new_batch(s), 0); // the held onion disappears with its batch
+    EXPECT_EQ(sim_last_result(s)->status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    memtirl_world_state_t ws;
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.held_onion, -1);
+    // Placing the vanished onion now: it is gone, and nothing is held.
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, id).status,
+              MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1).status,
+              MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
+    // A roll cut by the batch end.
+    ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1, &r), 0);
+    steps(s, 1.0);
+    ASSERT_EQ(sim_new_batch(s), 0);
+    EXPECT_EQ(sim_last_result(s)->status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    // The arm still works in the new batch.
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
+}
+
 TEST(MacroActions, RollFailsWithNoOnions)
 {
     sim_config_t c = config();
