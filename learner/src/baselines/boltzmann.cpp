@@ -130,6 +130,7 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
     Eigen::UmfPackLU<ColMatrix> lu;
     Eigen::VectorXd v(S), q(rows), log_pi(rows), soft_v(S);
     bool converged = false;
+    double last_residual = std::numeric_limits<double>::infinity();
     int it = 0;
     for (; it < kMaxPolicyIterations && !converged; ++it) {
         m = evaluation_matrix(mdp, weight);
@@ -150,7 +151,13 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
         if (backup == Backup::kSoft) {
             boltzmann_policy(mdp, q, beta, log_pi, &soft_v);
             const double residual = (soft_v - v).lpNorm<Eigen::Infinity>();
-            converged = residual <= 1e-11 * std::max(1.0, v.lpNorm<Eigen::Infinity>());
+            const double scale = std::max(1.0, v.lpNorm<Eigen::Infinity>());
+            // Newton converges quadratically, so a residual that stops falling
+            // has reached the rounding floor of the sparse solve (which grows
+            // with |V| and 1 / (1 - gamma)); accept it there.
+            converged = residual <= 1e-12 * scale ||
+                        (residual <= 1e-8 * scale && residual >= 0.5 * last_residual);
+            last_residual = residual;
             weight = log_pi.array().exp();
         } else {
             converged = !improve_greedy(mdp, q, out.greedy);

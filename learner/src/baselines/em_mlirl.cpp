@@ -18,6 +18,7 @@ Status check_options(const EmMlirlOptions &o) {
     if (o.em_iterations < 1) return Status::invalid("em_iterations must be at least 1");
     if (o.mstep_iterations < 1) return Status::invalid("mstep_iterations must be at least 1");
     if (!(o.tolerance >= 0.0)) return Status::invalid("tolerance must be non-negative");
+    if (!(o.l2 >= 0.0) || !std::isfinite(o.l2)) return Status::invalid("l2 must be non-negative and finite");
     if (!(o.init_scale >= 0.0) || !std::isfinite(o.init_scale))
         return Status::invalid("init_scale must be non-negative and finite");
     return Status::ok();
@@ -47,6 +48,7 @@ struct ClusterObjective {
     const TabularMdp *mdp;
     Eigen::VectorXd w;
     double scale;
+    double penalty; ///< l2 * total steps / D, the cluster's share of the penalty
     double beta;
     BoltzmannSolution *sol;
     Status error;
@@ -60,8 +62,8 @@ struct ClusterObjective {
             grad.setZero(theta.size());
             return -std::numeric_limits<double>::infinity();
         }
-        grad = sol->dlog_pi.transpose() * w / scale;
-        return w.dot(sol->log_pi) / scale;
+        grad = (sol->dlog_pi.transpose() * w - penalty * theta) / scale;
+        return (w.dot(sol->log_pi) - 0.5 * penalty * theta.squaredNorm()) / scale;
     }
 };
 
@@ -117,6 +119,10 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
     const int K = mdp.num_features;
     const int D = options.clusters;
     const Eigen::VectorXd steps = counts.rowwise().sum();
+    const double penalty = options.l2 * steps.sum() / D;
+    auto penalised = [&](double loglik, const Eigen::MatrixXd &theta) {
+        return loglik - 0.5 * penalty * theta.squaredNorm();
+    };
 
     Random rng(options.seed);
     double best_total = -std::numeric_limits<double>::infinity();
@@ -139,14 +145,14 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
                 return st;
             ll.col(d) = demo_log_likelihoods(counts, sols[static_cast<size_t>(d)]);
         }
-        double total = e_step(ll, rho, z);
+        double total = penalised(e_step(ll, rho, z), theta);
         for (int it = 0; it < options.em_iterations; ++it) {
             // M-step.
             rho = z.colwise().sum().transpose() / N;
             for (int d = 0; d < D; ++d) {
                 const double mass = z.col(d).dot(steps);
                 if (mass < 1e-9) continue; // an empty cluster has no likelihood to climb
-                ClusterObjective obj{&mdp, counts.transpose() * z.col(d), mass, options.beta,
+                ClusterObjective obj{&mdp, counts.transpose() * z.col(d), mass, penalty, options.beta,
                                      &sols[static_cast<size_t>(d)], Status::ok()};
                 LbfgsOptions lo;
                 lo.max_iterations = options.mstep_iterations;
@@ -164,7 +170,7 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
             }
             // E-step.
             for (int d = 0; d < D; ++d) ll.col(d) = demo_log_likelihoods(counts, sols[static_cast<size_t>(d)]);
-            const double next = e_step(ll, rho, z);
+            const double next = penalised(e_step(ll, rho, z), theta);
             const double gain = next - total;
             total = next;
             ++total_iterations;
@@ -185,7 +191,7 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
         }
     }
     if (!std::isfinite(best_total))
-        return Status::error(ErrorCode::kNumerical, "EM-MLIRL: non-finite log-likelihood");
+        return Status::error(ErrorCode::kNumerical, "EM-MLIRL: non-finite objective");
 
     // Hard assignment to the most responsible cluster; clusters nobody chose are dropped.
     std::vector<int> raw(static_cast<size_t>(N));
@@ -213,7 +219,7 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
 
 Expected<EmMlirlOptions> em_mlirl_options_from(const MethodOptions &options) {
     if (Status st = check_params(options, {"clusters", "beta", "restarts", "mstep_iterations",
-                                           "tolerance", "init_scale"});
+                                           "tolerance", "init_scale", "l2"});
         !st)
         return st;
     EmMlirlOptions o;
@@ -236,6 +242,7 @@ Expected<EmMlirlOptions> em_mlirl_options_from(const MethodOptions &options) {
     o.mstep_iterations = static_cast<int>(msteps);
     o.tolerance = param_or(options, "tolerance", o.tolerance);
     o.init_scale = param_or(options, "init_scale", o.init_scale);
+    o.l2 = param_or(options, "l2", o.l2);
     if (Status st = check_options(o); !st) return st;
     return o;
 }
@@ -250,7 +257,7 @@ public:
     std::string description() const override {
         return "EM-MLIRL (Babes-Vroman et al. 2011): EM over a fixed number of Boltzmann/soft-Bellman "
                "ML-IRL clusters; params clusters (2), beta (10), restarts (3), mstep_iterations (10), "
-               "tolerance (1e-6), init_scale (0.5); max_iterations = EM iterations (30)";
+               "tolerance (1e-6), init_scale (0.5), l2 (1e-3); max_iterations = EM iterations (30)";
     }
     Expected<MultiTaskResult> learn(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
                                     const MethodOptions &options,

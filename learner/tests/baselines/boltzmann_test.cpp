@@ -44,6 +44,21 @@ TEST(Boltzmann, SoftFixedPointSatisfiesTheBellmanEquation) {
     }
 }
 
+// Weights in the thousands (where unpenalised maximum likelihood drifts) put
+// the Newton residual on the rounding floor of the sparse solve; the solver
+// must still return the fixed point rather than fail.
+TEST(Boltzmann, SoftSolveConvergesForVeryLargeWeights) {
+    const TabularMdp mdp = onion();
+    for (const Eigen::VectorXd &th : default_thetas()) {
+        BoltzmannSolution sol;
+        const Eigen::VectorXd big = 1e4 * th;
+        ASSERT_TRUE(solve_boltzmann(mdp, big, 10.0, Backup::kSoft, true, sol));
+        const Eigen::VectorXd q = mdp.expected_phi * big + mdp.discount * (mdp.P * sol.v);
+        EXPECT_LT((q - sol.q).lpNorm<Eigen::Infinity>(), 1e-8 * sol.v.lpNorm<Eigen::Infinity>());
+        EXPECT_TRUE(sol.dlog_pi.allFinite());
+    }
+}
+
 TEST(Boltzmann, SoftAtUnitTemperatureMatchesTheLearnersSoftValueIteration) {
     const TabularMdp mdp = onion();
     const Eigen::VectorXd th = random_theta(mdp.num_features, 5, 0.5);

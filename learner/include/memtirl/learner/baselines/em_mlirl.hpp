@@ -12,13 +12,21 @@
  * Bellman backup of the reward theta_d . phi (boltzmann.hpp), as in MLIRL.
  * E-step: responsibilities z_{i,d} proportional to rho_d P(y_i | theta_d).
  * M-step: rho_d = mean_i z_{i,d}; each theta_d maximises
- *   sum_i z_{i,d} log P(y_i | theta_d) / sum_i z_{i,d} T_i
- * (the per-step weighted log-likelihood, so one step size serves every data
- * size) with its exact gradient, by mstep_iterations L-BFGS iterations started
- * at the previous theta_d (a generalised EM step: the likelihood never falls).
+ *   [sum_i z_{i,d} log P(y_i | theta_d) - (l2 T / 2D) ||theta_d||^2] / sum_i z_{i,d} T_i
+ * (T the total number of demonstration steps; dividing by the cluster's
+ * steps makes it a per-step objective, so one set of L-BFGS settings serves
+ * every data size) with its exact gradient, by mstep_iterations L-BFGS
+ * iterations started at the previous theta_d: a generalised EM step, so
+ *   J = sum_i log sum_d rho_d P(y_i | theta_d) - (l2 T / 2D) sum_d ||theta_d||^2
+ * never falls. The weak penalty l2 is the one departure from pure maximum
+ * likelihood: deterministic experts make the likelihood grow without bound
+ * along the scale of theta (the Boltzmann policy tends to the greedy one),
+ * and without it the weights reach norms in the thousands, where the soft
+ * solve loses precision. It leaves the learned policies unchanged in the
+ * settings tested (ILE is invariant to the scale of theta).
  * Initialisation: theta_d uniform in [-init_scale, init_scale]^K from the
  * seed, rho uniform; restarts with fresh draws, the highest mixture
- * log-likelihood kept. Each demonstration is assigned to its most responsible
+ * penalised log-likelihood J kept. Each demonstration is assigned to its most responsible
  * cluster; clusters left with no demonstration are dropped from the result.
  */
 #ifndef MEMTIRL_LEARNER_BASELINES_EM_MLIRL_HPP
@@ -45,6 +53,7 @@ struct EmMlirlOptions {
     int mstep_iterations = 10; ///< L-BFGS iterations per cluster per M-step
     double tolerance = 1e-6;   ///< stop EM when the log-likelihood gains less than this, relatively
     double init_scale = 0.5;   ///< half-width of the uniform initial weights
+    double l2 = 1e-3;          ///< weak Gaussian penalty per demonstration step (see above)
     uint64_t seed = 1;
 };
 
@@ -62,14 +71,14 @@ Expected<double> em_mlirl_weighted_log_likelihood(const TabularMdp &mdp,
                                                   const Eigen::VectorXd &theta, double beta,
                                                   Eigen::VectorXd *grad);
 
-/** Runs EM-MLIRL. result.objective is the mixture log-likelihood divided by N. */
+/** Runs EM-MLIRL. result.objective is J divided by N. */
 Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
                                          const EmMlirlOptions &options = {},
                                          const ProgressCallback &progress = {});
 
 /** Maps MethodOptions onto EmMlirlOptions: seed; max_iterations -> em_iterations
  *  (0 keeps the default); params "clusters" (default 2, at most max_clusters),
- *  "beta", "restarts", "mstep_iterations", "tolerance", "init_scale". */
+ *  "beta", "restarts", "mstep_iterations", "tolerance", "init_scale", "l2". */
 Expected<EmMlirlOptions> em_mlirl_options_from(const MethodOptions &options);
 
 } // namespace memtirl::learner::baselines
