@@ -582,8 +582,11 @@ static int step_from_wait(int w)
 /* Chooses a new onion in focus without acting (episode start, lost focus). */
 static int refocus(executor_t *st)
 {
-    int32_t id = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
+    /* An onion in the gripper is the only one the MDP's state can be about. */
+    int32_t id = st->world.held_onion;
     int from_list = 0;
+    if (id < 0)
+        id = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target);
     if (id < 0) {
         id = ex_next_in_list(&st->world, -1);
         from_list = 1;
