@@ -2,6 +2,10 @@
 # its own LCM port in the executor's range 7630-7649, ttl=0. The tests that
 # drive the arm use the real memtirl-sim and the experts' policy tables from
 # memtirl-solve; they are defined only when those targets are built.
+if(NOT MEMTIRL_BUILD_TESTS OR NOT TARGET memtirl-executor)
+  return()
+endif()
+
 add_executable(executor-probe probe.c)
 target_link_libraries(executor-probe PRIVATE memtirl_domain memtirl_lcmtypes_c m)
 
