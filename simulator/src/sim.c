@@ -907,6 +907,9 @@ static void roll_predict(sim_t *s)
     }
     s->roll_done = 1;
     s->list_focus = -1;
+    /* The MDP's roll ends with the head of the list in focus. */
+    if (s->list_len > 0)
+        s->focus = s->list[0];
 }
 
 double sim_onion_visible_blemish(const sim_t *s, int32_t id)
@@ -1337,6 +1340,17 @@ int sim_command(sim_t *s, int64_t id, int action, int32_t target, memtirl_arm_re
             ANSWER(MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE, "onion not on the conveyor");
         if (!onion_is_reachable(o))
             ANSWER(MEMTIRL_ARM_RESULT_T_STATUS_UNREACHABLE, "onion out of the arm's reach");
+        /* Picking a listed onion claims it, as the MDP's roll puts the head
+         * of its list in focus without a ClaimNextInList: the list then
+         * stays not-empty until this onion is in the bin. */
+        for (int i = 0; i < s->list_len; ++i) {
+            if (s->list[i] == target) {
+                memmove(&s->list[i], &s->list[i + 1], sizeof(int32_t) * (size_t)(s->list_len - i - 1));
+                s->list_len--;
+                s->list_focus = target;
+                break;
+            }
+        }
         s->cmd_target = target;
         start_pick(s, o);
         break;

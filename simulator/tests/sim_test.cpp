@@ -280,6 +280,9 @@ TEST(MacroActions, RollRotatesOnionsAndMakesAList)
     }
     sim_world_state(s, &ws);
     EXPECT_EQ(ws.list_length, 0);
+    if (!list.empty()) { // the last claimed onion is not binned yet
+        EXPECT_EQ(ws.list_status, MEMTIRL_WORLD_STATE_T_LIST_NOT_EMPTY);
+    }
     r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEXT_IN_LIST, -1);
     EXPECT_EQ(r.status, OK);
     sim_world_state(s, &ws);
@@ -343,6 +346,27 @@ TEST(MacroActions, PlaceAndRollFailWhenTheOnionsVanish)
     EXPECT_EQ(sim_last_result(s)->status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
     // The arm still works in the new batch.
     EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
+}
+
+TEST(MacroActions, PickAfterRollTakesTheHeadOfTheList)
+{
+    SimPtr sim(config(3));
+    sim_t *s = sim.s;
+    ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
+    memtirl_world_state_t ws;
+    sim_world_state(s, &ws);
+    ASSERT_GT(ws.list_length, 0) << "seed 3 flags at least one onion";
+    const int32_t head = ws.blemished_list[0];
+    const int len = ws.list_length;
+    const auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, -1);
+    ASSERT_EQ(r.status, OK) << r.detail;
+    EXPECT_EQ(r.target_onion, head);
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.list_length, len - 1);
+    EXPECT_EQ(ws.list_status, MEMTIRL_WORLD_STATE_T_LIST_NOT_EMPTY);
+    ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN, -1).status, OK);
+    sim_world_state(s, &ws);
+    EXPECT_EQ(ws.list_status, len > 1 ? MEMTIRL_WORLD_STATE_T_LIST_NOT_EMPTY : MEMTIRL_WORLD_STATE_T_LIST_EMPTY);
 }
 
 TEST(MacroActions, RollFailsWithNoOnions)
