@@ -422,6 +422,10 @@ TEST(ModelBytes, HugeClaimedSizesAreRejectedBeforeDecoding)
     bad = buf;
     bad[pos + 3] = 20;
     EXPECT_EQ(ex_model_from_bytes(bad.data(), bad.size(), &m, err, sizeof err), -1);
+    bad = buf;
+    bad[pos] = 0xff; // negative count
+    EXPECT_EQ(ex_model_from_bytes(bad.data(), bad.size(), &m, err, sizeof err), -1);
+    EXPECT_NE(std::string(err).find("outside 0..16"), std::string::npos) << err;
 }
 
 TEST(ModelBytes, FlippedBytesNeverCrash)
