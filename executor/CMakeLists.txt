@@ -10,7 +10,7 @@ target_link_libraries(memtirl-executor PRIVATE memtirl_executor)
 if(MEMTIRL_BUILD_TESTS)
   add_executable(executor_tests tests/executor_test.cpp)
   target_link_libraries(executor_tests PRIVATE memtirl_executor GTest::gtest_main)
-  gtest_discover_tests(executor_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(executor_tests TEST_PREFIX "executor." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endif()
 
 if(MEMTIRL_BUILD_BENCHMARKS)
