@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# A long learning run (thousands of demonstrations) must not starve the LCM
+# A long learning run (12000 demonstrations, several seconds) must not starve the LCM
 # loop: LEARNER_STATUS keeps arriving, no gap above 1.5 s, state learning.
 source "$(dirname "$0")/common.sh"
 
 start_daemon daemon --status-hz 1 --progress-hz 0
-"$TOOL" publish --url "$URL" --n 6000 --rate 5000 --experts "$EXPERTS" --seed 3
-"$TOOL" wait-status --url "$URL" --held 6000 --timeout 10 || fail "not all 6000 demonstrations held"
+"$TOOL" publish --url "$URL" --n 12000 --rate 10000 --experts "$EXPERTS" --seed 3
+"$TOOL" wait-status --url "$URL" --held 12000 --timeout 20 || fail "not all 12000 demonstrations held"
 "$BIN/memtirl" learn --method memtirl --seed 2 --lcm-url "$URL" 2>/dev/null
 "$TOOL" wait-status --url "$URL" --state learning --timeout 10 >/dev/null || fail "learning did not start"
 "$TOOL" status-rate --url "$URL" --duration 6 --max-gap 1.5 --learning --min-learning 4 || fail "status did not arrive at 1 Hz while learning"
@@ -20,5 +20,14 @@ wait $FIRST || fail "no model for the cancelled run"
 grep -q "status=2" "$WORK/first.txt" || fail "the first run was not cancelled: $(cat "$WORK/first.txt")"
 cat "$WORK/second.txt" | head -3
 [ $rc -eq 0 ] || fail "the run that cancelled the first one exited $rc"
+
+# SIGTERM in the middle of a long run: exit 0 within one second.
+"$BIN/memtirl" learn --method memtirl --seed 4 --lcm-url "$URL" 2>/dev/null
+"$TOOL" wait-status --url "$URL" --state learning --timeout 10 >/dev/null || fail "the last run did not start"
+t0=$(date +%s%N)
 stop_daemon
+t1=$(date +%s%N)
+ms=$(( (t1 - t0) / 1000000 ))
+echo "SIGTERM while learning: exited 0 after $ms ms"
+[ "$ms" -lt 1000 ] || fail "shutdown took $ms ms"
 echo PASS

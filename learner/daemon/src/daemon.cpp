@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <mutex>
@@ -100,6 +101,8 @@ struct JobResult {
 };
 
 constexpr int kRejectKinds = 8;
+/** How long a shutdown waits for the learning thread before leaving it behind. */
+constexpr int kWorkerStopMs = 700;
 
 } // namespace
 
@@ -187,6 +190,8 @@ private:
     ml::Progress progress_;             // guarded by mu_
     bool progress_new_ = false;         // guarded by mu_
     bool quit_ = false;                 // guarded by mu_
+    bool worker_exited_ = false;        // guarded by mu_
+    std::condition_variable exited_cv_;
     std::atomic<bool> cancel_{false};
 };
 
@@ -602,7 +607,11 @@ void Daemon::worker_main()
         {
             std::unique_lock<std::mutex> lock(mu_);
             cv_.wait(lock, [&] { return quit_ || job_.has_value(); });
-            if (quit_) return;
+            if (quit_) {
+                worker_exited_ = true;
+                exited_cv_.notify_all();
+                return;
+            }
             job = std::move(*job_);
             job_.reset();
         }
@@ -610,6 +619,11 @@ void Daemon::worker_main()
         {
             std::lock_guard<std::mutex> lock(mu_);
             result_ = std::move(r);
+            if (quit_) {
+                worker_exited_ = true;
+                exited_cv_.notify_all();
+                return;
+            }
         }
         const char c = 'r';
         ssize_t ignored = write(wake_[1], &c, 1);
@@ -707,12 +721,27 @@ void Daemon::shutdown_worker()
 {
     if (!worker_.joinable()) return;
     cancel_.store(true);
+    bool exited;
     {
-        std::lock_guard<std::mutex> lock(mu_);
+        std::unique_lock<std::mutex> lock(mu_);
         quit_ = true;
+        cv_.notify_one();
+        // A learner checks the cancel flag only at its progress callback; one
+        // iteration on many demonstrations can take longer than the one
+        // second a shutdown may take.
+        exited = exited_cv_.wait_for(lock, std::chrono::milliseconds(kWorkerStopMs),
+                                     [&] { return worker_exited_; });
     }
-    cv_.notify_one();
-    worker_.join();
+    if (exited) {
+        worker_.join();
+        return;
+    }
+    // Every store write happens on this thread and is complete; the worker
+    // only reads memory, so leaving it behind loses nothing.
+    std::fprintf(stderr, "memtirl-learner: the learning thread did not stop within %d ms; exiting without it\n",
+                 kWorkerStopMs);
+    std::fflush(stderr);
+    std::_Exit(kExitOk);
 }
 
 int Daemon::run()
@@ -774,10 +803,10 @@ int Daemon::run()
         }
     }
     commit_batch();
-    shutdown_worker();
     log_rejections(Clock::now(), true);
     std::fprintf(stderr, "memtirl-learner: exiting (%lld demonstrations accepted, %zu held)\n",
                  (long long)st_.demonstrations_accepted, store_.demos().size());
+    shutdown_worker();
     return kExitOk;
 }
 

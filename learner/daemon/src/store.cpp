@@ -1,5 +1,6 @@
 #include "memtirl/daemon/store.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -71,23 +72,35 @@ Status write_all(int fd, const uint8_t *p, size_t n, const std::string &path)
     return Status::ok();
 }
 
-Status read_all(int fd, std::vector<uint8_t> &out, const std::string &path)
+/** Reads exactly @p n bytes at @p off; false on error or end of file. */
+bool pread_all(int fd, uint8_t *p, size_t n, uint64_t off)
 {
-    struct stat st;
-    if (fstat(fd, &st) != 0) return io_error("fstat", path);
-    out.resize(size_t(st.st_size));
-    size_t got = 0;
-    while (got < out.size()) {
-        ssize_t r = ::pread(fd, out.data() + got, out.size() - got, off_t(got));
-        if (r < 0) {
-            if (errno == EINTR) continue;
-            return io_error("read", path);
-        }
-        if (r == 0) break;
-        got += size_t(r);
+    while (n > 0) {
+        ssize_t r = ::pread(fd, p, n, off_t(off));
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) return false;
+        p += r;
+        n -= size_t(r);
+        off += uint64_t(r);
     }
-    out.resize(got);
-    return Status::ok();
+    return true;
+}
+
+/** Copies [from, to) of @p fd into a new file @p dest in bounded chunks. */
+bool copy_range(int fd, uint64_t from, uint64_t to, const std::string &dest)
+{
+    int out = ::open(dest.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (out < 0) return false;
+    std::vector<uint8_t> buf(64 * 1024);
+    bool ok = true;
+    for (uint64_t pos = from; ok && pos < to;) {
+        const size_t n = size_t(std::min<uint64_t>(buf.size(), to - pos));
+        ok = pread_all(fd, buf.data(), n, pos) && write_all(out, buf.data(), n, dest);
+        pos += n;
+    }
+    ok = ok && fsync(out) == 0;
+    ::close(out);
+    return ok;
 }
 
 } // namespace
@@ -139,89 +152,90 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
     LoadReport rep;
     int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) return io_error("open", path);
-    std::vector<uint8_t> bytes;
-    Status st = read_all(fd, bytes, path);
-    if (!st) {
+    auto fail = [&](Status st) {
         ::close(fd);
         return st;
-    }
-    size_t valid = 0;
-    if (bytes.size() < sizeof kStoreMagic) {
-        // A crash while creating the file can leave a partial magic; only
-        // accept that if what is there is a prefix of the magic.
-        if (!bytes.empty() && std::memcmp(bytes.data(), kStoreMagic, bytes.size()) != 0) {
-            ::close(fd);
-            errno = EINVAL;
-            return Status::error(memtirl::learner::ErrorCode::kIo,
-                                 path + " is not a memtirl store (bad magic)");
-        }
-        if (ftruncate(fd, 0) != 0) {
-            st = io_error("ftruncate", path);
-            ::close(fd);
-            return st;
-        }
-        st = write_all(fd, reinterpret_cast<const uint8_t *>(kStoreMagic), sizeof kStoreMagic, path);
-        if (!st || fdatasync(fd) != 0) {
-            if (st) st = io_error("fdatasync", path);
-            ::close(fd);
-            return st;
-        }
+    };
+    struct stat sb;
+    if (fstat(fd, &sb) != 0) return fail(io_error("fstat", path));
+    const uint64_t file_size = uint64_t(sb.st_size);
+    uint8_t head[sizeof kStoreMagic] = {};
+    const size_t head_n = size_t(std::min<uint64_t>(file_size, sizeof kStoreMagic));
+    if (head_n > 0 && !pread_all(fd, head, head_n, 0)) return fail(io_error("read", path));
+    if (std::memcmp(head, kStoreMagic, head_n) != 0)
+        return fail(Status::error(memtirl::learner::ErrorCode::kIo,
+                                  path + " is not a memtirl store (bad magic)"));
+    if (file_size < sizeof kStoreMagic) {
+        // Empty, or a crash while creating it left a prefix of the magic.
+        if (ftruncate(fd, 0) != 0) return fail(io_error("ftruncate", path));
+        Status st = write_all(fd, reinterpret_cast<const uint8_t *>(kStoreMagic), sizeof kStoreMagic, path);
+        if (!st) return fail(st);
+        if (fdatasync(fd) != 0) return fail(io_error("fdatasync", path));
         // The new file's directory entry must be durable too.
-        std::string dir = path.substr(0, path.find_last_of('/') == std::string::npos
-                                             ? 0 : path.find_last_of('/'));
-        int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        const size_t slash = path.find_last_of('/');
+        const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+        int dfd = ::open(dir.empty() ? "/" : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
         if (dfd >= 0) {
             fsync(dfd);
             ::close(dfd);
         }
-        valid = sizeof kStoreMagic;
-        bytes.assign(kStoreMagic, kStoreMagic + sizeof kStoreMagic);
-    } else if (std::memcmp(bytes.data(), kStoreMagic, sizeof kStoreMagic) != 0) {
-        ::close(fd);
-        return Status::error(memtirl::learner::ErrorCode::kIo,
-                             path + " is not a memtirl store (bad magic)");
-    } else {
-        valid = sizeof kStoreMagic;
+        fd_ = fd;
+        path_ = path;
+        size_ = sizeof kStoreMagic;
+        rep.valid_bytes = size_;
+        if (lseek(fd, off_t(size_), SEEK_SET) < 0) {
+            fd_ = -1;
+            return fail(io_error("lseek", path));
+        }
+        if (report) *report = rep;
+        return Status::ok();
     }
 
-    size_t pos = valid;
-    while (pos < bytes.size()) {
-        const size_t left = bytes.size() - pos;
-        char why[160];
+    // One record at a time through a reused buffer: memory stays bounded by
+    // the largest record, whatever the size of the file.
+    uint64_t pos = sizeof kStoreMagic, valid = pos;
+    std::vector<uint8_t> payload;
+    char why[192];
+    while (pos < file_size) {
+        const uint64_t left = file_size - pos;
+        uint8_t h[kRecordHeaderBytes];
         if (left < kRecordHeaderBytes) {
-            std::snprintf(why, sizeof why, "torn record header at offset %zu (%zu bytes)", pos, left);
+            std::snprintf(why, sizeof why, "torn record header at offset %llu (%llu bytes)",
+                          (unsigned long long)pos, (unsigned long long)left);
             rep.problem = why;
             break;
         }
-        const uint8_t *h = bytes.data() + pos;
+        if (!pread_all(fd, h, sizeof h, pos)) return fail(io_error("read", path));
         const uint32_t magic = get32(h), type = get32(h + 4), len = get32(h + 8), crc = get32(h + 12);
         if (magic != kRecordMagic) {
-            std::snprintf(why, sizeof why, "bad record magic at offset %zu", pos);
+            std::snprintf(why, sizeof why, "bad record magic at offset %llu", (unsigned long long)pos);
             rep.problem = why;
             break;
         }
         if (len > kMaxRecordPayload) {
-            std::snprintf(why, sizeof why, "record length %u at offset %zu exceeds %u", len, pos,
-                          kMaxRecordPayload);
+            std::snprintf(why, sizeof why, "record length %u at offset %llu exceeds %u", len,
+                          (unsigned long long)pos, kMaxRecordPayload);
             rep.problem = why;
             break;
         }
         if (left - kRecordHeaderBytes < len) {
-            std::snprintf(why, sizeof why, "torn record at offset %zu: %zu of %u payload bytes",
-                          pos, left - kRecordHeaderBytes, len);
+            std::snprintf(why, sizeof why, "torn record at offset %llu: %llu of %u payload bytes",
+                          (unsigned long long)pos, (unsigned long long)(left - kRecordHeaderBytes), len);
             rep.problem = why;
             break;
         }
-        const uint8_t *payload = h + kRecordHeaderBytes;
-        if (record_crc(type, len, payload) != crc) {
-            std::snprintf(why, sizeof why, "CRC mismatch in record at offset %zu", pos);
+        payload.resize(len);
+        if (len > 0 && !pread_all(fd, payload.data(), len, pos + kRecordHeaderBytes))
+            return fail(io_error("read", path));
+        if (record_crc(type, len, payload.data()) != crc) {
+            std::snprintf(why, sizeof why, "CRC mismatch in record at offset %llu", (unsigned long long)pos);
             rep.problem = why;
             break;
         }
-        if (!visit(type, payload, len)) {
+        if (!visit(type, payload.data(), len)) {
             std::snprintf(why, sizeof why,
-                          "record at offset %zu (type %u) has a valid CRC but unusable content", pos,
-                          type);
+                          "record at offset %llu (type %u) has a valid CRC but unusable content",
+                          (unsigned long long)pos, type);
             rep.problem = why;
             break;
         }
@@ -230,30 +244,18 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
         valid = pos;
     }
 
-    if (valid < bytes.size()) {
+    if (valid < file_size) {
         rep.truncated = true;
-        rep.cut_bytes = bytes.size() - valid;
+        rep.cut_bytes = file_size - valid;
         // Keep the cut bytes for a human; failing to save them must not stop the repair.
         char suffix[48];
         std::snprintf(suffix, sizeof suffix, ".corrupt-%lld", static_cast<long long>(time(nullptr)));
-        std::string saved = path + suffix;
-        int sfd = ::open(saved.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-        if (sfd >= 0) {
-            if (write_all(sfd, bytes.data() + valid, bytes.size() - valid, saved) && fsync(sfd) == 0)
-                rep.saved_tail = saved;
-            ::close(sfd);
-        }
-        if (ftruncate(fd, off_t(valid)) != 0 || fsync(fd) != 0) {
-            st = io_error("truncating the corrupt tail of", path);
-            ::close(fd);
-            return st;
-        }
+        const std::string saved = path + suffix;
+        if (copy_range(fd, valid, file_size, saved)) rep.saved_tail = saved;
+        if (ftruncate(fd, off_t(valid)) != 0 || fsync(fd) != 0)
+            return fail(io_error("truncating the corrupt tail of", path));
     }
-    if (lseek(fd, off_t(valid), SEEK_SET) < 0) {
-        st = io_error("lseek", path);
-        ::close(fd);
-        return st;
-    }
+    if (lseek(fd, off_t(valid), SEEK_SET) < 0) return fail(io_error("lseek", path));
     fd_ = fd;
     path_ = path;
     size_ = valid;
