@@ -224,8 +224,11 @@ rm -f "$table_csv"
 
 evaluate() {  # label, model file, seed
   local label="$1" model="$2" seed="$3"
+  # Learned behaviours are named behaviour-<d>; for the table each is matched
+  # to the expert whose policy table it agrees with on the most states.
   "$bin/memtirl-sort-table" --lcm-url "$url" --csv "$table_csv" --label "$label" \
-    --seed "$seed" --count-from-model "$model" --timeout 1200 >"$out/logs/table-$label-$seed.log" 2>&1 &
+    --seed "$seed" --count-from-model "$model" --match-experts "$out/experts.model" "$model" \
+    --timeout 1200 >"$out/logs/table-$label-$seed.log" 2>&1 &
   local tpid=$!
   sleep 0.3  # the recorder must be subscribed before the first outcome (tens of seconds away)
   run_step "evaluate-$label-$seed" "$bin/memtirl-executor" --lcm-url "$url" --mode evaluate \
@@ -256,23 +259,35 @@ for seed in $(seq 1 "$seeds"); do
 done
 
 # Mean over seeds of each (label, behaviour); precision and recall from the
-# mean counts, as the paper's table does.
+# mean counts, as the paper's table does. Learned rows also show how far their
+# precision and recall are from the expert they were matched to.
 awk -F, -v md="$out/table1.md" -v csv="$out/table1.csv" '
   NR == 1 { next }
-  { key = $1 SUBSEP $2
+  { key = $1 SUBSEP $13 SUBSEP $2
     if (!(key in n)) { order[++k] = key }
     n[key]++; tp[key] += $6; fp[key] += $7; fn[key] += $8; tn[key] += $9
     cyc[key] += $12; fail[key] += $11 }
   END {
-    print "| | Behaviour | (TP, FP, FN, TN) | P %, R % | failed actions | pick-place cycles |" > md
-    print "|---|---|---|---|---|---|" > md
-    print "label,behaviour,seeds,tp,fp,fn,tn,precision,recall,failed_actions,pick_place_cycles" > csv
+    for (i = 1; i <= k; i++) {
+      key = order[i]; c = n[key]
+      T[key] = tp[key]/c; F[key] = fp[key]/c; N[key] = fn[key]/c; G[key] = tn[key]/c
+      P[key] = (T[key] + F[key]) > 0 ? 100 * T[key] / (T[key] + F[key]) : 0
+      R[key] = (T[key] + N[key]) > 0 ? 100 * T[key] / (T[key] + N[key]) : 0
+      split(key, part, SUBSEP)
+      if (part[1] == "Expert") { EP[part[2]] = P[key]; ER[part[2]] = R[key] }
+    }
+    print "| | Behaviour | (TP, FP, FN, TN) | P %, R % | vs expert: dP, dR (points) | failed actions | pick-place cycles |" > md
+    print "|---|---|---|---|---|---|---|" > md
+    print "label,behaviour,matched_expert,seeds,tp,fp,fn,tn,precision,recall,d_precision,d_recall,failed_actions,pick_place_cycles" > csv
     for (i = 1; i <= k; i++) {
       key = order[i]; split(key, part, SUBSEP); c = n[key]
-      TP = tp[key]/c; FP = fp[key]/c; FN = fn[key]/c; TN = tn[key]/c
-      P = (TP + FP) > 0 ? 100 * TP / (TP + FP) : 0; R = (TP + FN) > 0 ? 100 * TP / (TP + FN) : 0
-      printf "| %s | %s | (%.1f, %.1f, %.1f, %.1f) | %.1f, %.1f | %.1f | %.1f |\n", part[1], part[2], TP, FP, FN, TN, P, R, fail[key]/c, cyc[key]/c > md
-      printf "%s,%s,%d,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f\n", part[1], part[2], c, TP, FP, FN, TN, P, R, fail[key]/c, cyc[key]/c > csv
+      name = part[1] == "Expert" ? part[2] : part[2] " (" part[3] ")"
+      if (part[1] != "Expert" && (part[2] in EP)) {
+        dP = P[key] - EP[part[2]]; dR = R[key] - ER[part[2]]
+        delta = sprintf("%+.1f, %+.1f", dP, dR); dcsv = sprintf("%.2f,%.2f", dP, dR)
+      } else { delta = "-"; dcsv = "," }
+      printf "| %s | %s | (%.1f, %.1f, %.1f, %.1f) | %.1f, %.1f | %s | %.1f | %.1f |\n", part[1], name, T[key], F[key], N[key], G[key], P[key], R[key], delta, fail[key]/c, cyc[key]/c > md
+      printf "%s,%s,%s,%d,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%s,%.2f,%.2f\n", part[1], part[3], part[2], c, T[key], F[key], N[key], G[key], P[key], R[key], dcsv, fail[key]/c, cyc[key]/c > csv
     }
   }' "$table_csv"
 

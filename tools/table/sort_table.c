@@ -15,8 +15,14 @@
 #include "memtirl_learned_model_t.h"
 #include "memtirl_sort_outcome_t.h"
 
+#define MAX_MATCH 64
+
 typedef struct table_state {
     FILE *csv;
+    /* --match-experts: for each behaviour of the evaluated model, the name of
+     * the expert whose policy table agrees with it on the most states. */
+    int num_matched;
+    char matched[MAX_MATCH][64];
     const char *label;
     long seed;
     int wanted;
@@ -52,16 +58,18 @@ static void on_outcome(const lcm_recv_buf_t *rbuf, const char *channel,
         fprintf(stderr, "memtirl-sort-table: dropped a malformed SORT_OUTCOME\n");
         return;
     }
-    fprintf(st->csv, "%s,%s,%ld,%d,%d,%d,%d,%d,%d,%d,%d,%d\n", st->label, m->behaviour_name,
+    const char *matched = m->behaviour >= 0 && m->behaviour < st->num_matched
+                              ? st->matched[m->behaviour]
+                              : m->behaviour_name;
+    fprintf(st->csv, "%s,%s,%ld,%d,%d,%d,%d,%d,%d,%d,%d,%d,%s\n", st->label, m->behaviour_name,
             st->seed, m->behaviour, m->batches, m->tp, m->fp, m->fn, m->tn, m->onions_seen,
-            m->failed_actions, m->pick_place_cycles);
+            m->failed_actions, m->pick_place_cycles, matched);
     fflush(st->csv);
     st->received++;
 }
 
-/* Number of behaviours in an LCM-encoded learned_model_t file (the executor
- * publishes one SORT_OUTCOME per behaviour), or -1. */
-static int behaviours_in_model(const char *path)
+/* Reads an LCM-encoded learned_model_t file. Returns 0 or -1. */
+static int read_model(const char *path, memtirl_learned_model_t *m)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
@@ -72,12 +80,52 @@ static int behaviours_in_model(const char *path)
     fclose(f);
     if (too_big || n == 0)
         return -1;
+    return memtirl_learned_model_t_decode(buf, 0, (int)n, m) < 0 ? -1 : 0;
+}
+
+/* Number of behaviours in a model file (the executor publishes one
+ * SORT_OUTCOME per behaviour), or -1. */
+static int behaviours_in_model(const char *path)
+{
     memtirl_learned_model_t m;
-    if (memtirl_learned_model_t_decode(buf, 0, (int)n, &m) < 0)
+    if (read_model(path, &m) != 0)
         return -1;
     int count = m.num_behaviours;
     memtirl_learned_model_t_decode_cleanup(&m);
     return count;
+}
+
+/* Names each behaviour of @p model_path after the expert of @p experts_path
+ * whose policy agrees with it on the most states. Returns 0 or -1. */
+static int match_experts(table_state_t *st, const char *model_path, const char *experts_path)
+{
+    memtirl_learned_model_t m, e;
+    if (read_model(model_path, &m) != 0)
+        return -1;
+    if (read_model(experts_path, &e) != 0) {
+        memtirl_learned_model_t_decode_cleanup(&m);
+        return -1;
+    }
+    st->num_matched = m.num_behaviours < MAX_MATCH ? m.num_behaviours : MAX_MATCH;
+    for (int b = 0; b < st->num_matched; ++b) {
+        const memtirl_learned_behaviour_t *lb = &m.behaviours[b];
+        int best = -1, best_agree = -1;
+        for (int x = 0; x < e.num_behaviours; ++x) {
+            const memtirl_learned_behaviour_t *eb = &e.behaviours[x];
+            int n = lb->num_states < eb->num_states ? lb->num_states : eb->num_states, agree = 0;
+            for (int s = 0; s < n; ++s)
+                agree += lb->policy[s] >= 0 && lb->policy[s] == eb->policy[s];
+            if (agree > best_agree) {
+                best_agree = agree;
+                best = x;
+            }
+        }
+        snprintf(st->matched[b], sizeof st->matched[b], "%s",
+                 best >= 0 && !strchr(e.behaviours[best].name, ',') ? e.behaviours[best].name : "");
+    }
+    memtirl_learned_model_t_decode_cleanup(&m);
+    memtirl_learned_model_t_decode_cleanup(&e);
+    return 0;
 }
 
 static double now_s(void)
@@ -93,7 +141,7 @@ static void usage(FILE *f)
             "usage: memtirl-sort-table --csv FILE --label TEXT [options]\n"
             "Appends one CSV row per SORT_OUTCOME message heard:\n"
             "  label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
-            "failed_actions,pick_place_cycles\n"
+            "failed_actions,pick_place_cycles,matched_expert\n"
             "(a header is written when FILE is new or empty).\n\n"
             "options:\n"
             "  --csv FILE      output file (appended)\n"
@@ -103,6 +151,10 @@ static void usage(FILE *f)
             "  --count-from-model FILE\n"
             "                  exit after one outcome per behaviour of the learned_model_t\n"
             "                  in FILE (LCM-encoded bytes)\n"
+            "  --match-experts EXPERTS MODEL\n"
+            "                  fill matched_expert with the expert of the EXPERTS model file\n"
+            "                  whose policy agrees with each behaviour of MODEL on the most\n"
+            "                  states (default: the behaviour's own name)\n"
             "  --timeout SEC   give up after SEC seconds (default 0 = never)\n"
             "  --lcm-url URL   LCM provider (default $LCM_DEFAULT_URL; keep ttl=0)\n"
             "  -h, --help      this text\n\n"
@@ -122,6 +174,7 @@ int main(int argc, char **argv)
         {"seed", required_argument, 0, 's'},  {"count", required_argument, 0, 'c'},
         {"timeout", required_argument, 0, 't'}, {"lcm-url", required_argument, 0, 'u'},
         {"count-from-model", required_argument, 0, 'm'},
+        {"match-experts", required_argument, 0, 'x'},
         {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
@@ -159,6 +212,13 @@ int main(int argc, char **argv)
                 return 1;
             }
             break;
+        case 'x':
+            if (optind >= argc || match_experts(&st, argv[optind], optarg) != 0) {
+                fprintf(stderr, "memtirl-sort-table: --match-experts needs two readable model files\n");
+                return 1;
+            }
+            ++optind;
+            break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 1;
         }
@@ -175,7 +235,7 @@ int main(int argc, char **argv)
     }
     if (ftell(st.csv) == 0)
         fprintf(st.csv, "label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
-                        "failed_actions,pick_place_cycles\n");
+                        "failed_actions,pick_place_cycles,matched_expert\n");
     lcm_t *lcm = lcm_create(url);
     if (!lcm) {
         fprintf(stderr, "memtirl-sort-table: cannot create LCM for '%s'\n", url ? url : "(default)");
