@@ -135,6 +135,7 @@ typedef struct arm {
     double vmax[NJ];
     double fmax[NJ];
     dGeomID palm;
+    dGeomID links[3]; /* collision capsules of upper arm, forearm, wrist link */
     dJointID grasp; /* fixed joint to the held onion, or 0 */
     int braked;     /* idle and settled: bodies disabled, brakes on */
     int idle_steps;
@@ -416,10 +417,10 @@ static void build_arm(sim_t *s)
             dJointSetHingeAxis(a->joint[i], n[0], n[1], n[2]);
     }
     const double vmax[NJ] = {1.0, 0.9, 1.1, 2.0, 3.0};
-    const double fmax[NJ] = {400, 400, 250, 60, 20};
+    const double force_max[NJ] = {400, 400, 250, 60, 20};
     for (int i = 0; i < NJ; ++i) {
         a->vmax[i] = vmax[i] * s->cfg.joint_speed_scale;
-        a->fmax[i] = fmax[i];
+        a->fmax[i] = force_max[i];
         dJointSetHingeParam(a->joint[i], dParamFMax, a->fmax[i]);
         dJointSetHingeParam(a->joint[i], dParamVel, 0.0);
     }
@@ -427,6 +428,40 @@ static void build_arm(sim_t *s)
     dGeomSetBody(a->palm, a->body[4]);
     dGeomSetCategoryBits(a->palm, CAT_PALM);
     dGeomSetCollideBits(a->palm, COLL_ARM);
+    /* Capsules on the upper arm, forearm and wrist link: the planner does
+     * not plan around them, but whatever they touch is reported as a
+     * collision instead of passing through. */
+    const double *ends[3][2] = {{S, E}, {E, W}, {W, P}};
+    const double radii[3] = {0.04, 0.035, 0.02};
+    for (int k = 0; k < 3; ++k) {
+        double d[3], len = 0;
+        for (int c = 0; c < 3; ++c) {
+            d[c] = ends[k][1][c] - ends[k][0][c];
+            len += d[c] * d[c];
+        }
+        len = sqrt(len);
+        /* The wrist link stops 5 cm above the palm, clear of a held onion. */
+        const double body_len = k == 2 ? len - 0.05 : len;
+        dGeomID g = dCreateCapsule(s->space, radii[k], fmax(0.01, body_len - 2 * radii[k]));
+        dGeomSetBody(g, a->body[k + 1]);
+        double mid[3];
+        for (int c = 0; c < 3; ++c)
+            mid[c] = ends[k][0][c] + 0.5 * body_len / len * d[c];
+        dGeomSetOffsetWorldPosition(g, mid[0], mid[1], mid[2]);
+        /* Capsules lie along their local z: rotate z onto the link. */
+        const double zx = d[0] / len, zy = d[1] / len, zz = d[2] / len;
+        const double ax = -zy, ay = zx; /* z x dir */
+        const double sn = sqrt(ax * ax + ay * ay);
+        dMatrix3 Rl;
+        if (sn < 1e-9)
+            dRSetIdentity(Rl);
+        else
+            dRFromAxisAndAngle(Rl, ax / sn, ay / sn, 0.0, atan2(sn, zz));
+        dGeomSetOffsetWorldRotation(g, Rl);
+        dGeomSetCategoryBits(g, CAT_PALM);
+        dGeomSetCollideBits(g, COLL_ARM);
+        a->links[k] = g;
+    }
     a->grasp = 0;
     memcpy(s->pref, home, sizeof home);
     s->rollref = 0.0;
