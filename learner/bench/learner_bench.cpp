@@ -42,11 +42,13 @@ double median(std::vector<double> v)
 double cpu_seconds()
 {
     timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-TabularMdp synthetic(int S, int A, int succ, int K, uint64_t seed)
+// Successors are drawn within +-window states of s (banded, like chain and
+// grid MDPs), or anywhere when window <= 0 (no locality at all).
+TabularMdp synthetic(int S, int A, int succ, int K, int window, uint64_t seed)
 {
     om_rng_t rng;
     om_rng_seed(&rng, seed);
@@ -78,7 +80,12 @@ TabularMdp synthetic(int S, int A, int succ, int K, uint64_t seed)
         for (int q = 0; q < succ; ++q) {
             bool dup;
             do {
-                cols[q] = (int)om_rng_below(&rng, S);
+                if (window > 0) {
+                    long c = (long)(r / A) + (long)om_rng_below(&rng, 2 * window + 1) - window;
+                    cols[q] = (int)(((c % S) + S) % S);
+                } else {
+                    cols[q] = (int)om_rng_below(&rng, S);
+                }
                 dup = false;
                 for (int p = 0; p < q; ++p)
                     dup |= cols[p] == cols[q];
@@ -97,7 +104,9 @@ TabularMdp synthetic(int S, int A, int succ, int K, uint64_t seed)
         }
     }
     outer[R] = (int)nnz;
-    m.expected_phi.setZero(R, K);
+    for (long r = 0; r < R; ++r)
+        for (long j = outer[r]; j < outer[r + 1]; ++j)
+            m.expected_phi.row(r) += val[j] * m.phi.row(j);
     m.start = Eigen::VectorXd::Constant(S, 1.0 / S);
     return m;
 }
@@ -143,39 +152,44 @@ void bench_causal_pass(int reps)
     std::vector<double> t;
     double sink = 0;
     for (int rep = 0; rep < reps; ++rep) {
-        auto t0 = Clock::now();
+        double t0 = cpu_seconds();
         for (int k = 0; k < 100; ++k) {
             th(0) += 1e-9;
             c.backward(th);
             sink += c.log_likelihoods()(0) + c.gradient(w)(0);
         }
-        t.push_back(std::chrono::duration<double>(Clock::now() - t0).count() / 100);
+        t.push_back((cpu_seconds() - t0) / 100);
     }
     std::printf("causal MaxEnt evaluation on the onion MDP (backward + log-lik + gradient, 50 steps, 64 demos): "
-                "median %.1f us%s\n", 1e6 * median(t), sink == 12345 ? " " : "");
+                "median %.1f us CPU%s\n", 1e6 * median(t), sink == 12345 ? " " : "");
 }
 
-void bench_bandwidth(int S, int reps)
+void bench_bandwidth(int S, int reps, int window)
 {
     const int A = 8, succ = 3, K = 4, T = 50;
-    std::printf("building synthetic MDP: %d states, %d actions, %d successors, %d features ...\n", S, A, succ, K);
+    std::printf("synthetic MDP: %d states, %d actions, %d successors %s, %d features\n", S, A, succ,
+                window > 0 ? ("within +-" + std::to_string(window) + " states").c_str() : "anywhere", K);
     std::fflush(stdout);
-    TabularMdp m = synthetic(S, A, succ, K, 99);
+    TabularMdp m = synthetic(S, A, succ, K, window, 99);
     const double nnz = (double)m.num_nonzeros(), rows = m.num_rows();
     Eigen::VectorXd theta = Eigen::VectorXd::LinSpaced(K, -0.5, 0.5);
     TrajectoryMaxEnt eng(m);
     // Warm up (allocations, page faults) outside the timing.
     eng.backward(theta, T);
     Eigen::VectorXd f = eng.expected_features(m.start, T);
-    std::vector<double> tb, tf;
+    // CPU time of this thread: on a shared machine wall time mostly measures
+    // the other processes; both are printed.
+    std::vector<double> tb, tf, wb;
     for (int rep = 0; rep < reps; ++rep) {
-        auto t0 = Clock::now();
+        auto w0 = Clock::now();
+        double t0 = cpu_seconds();
         eng.backward(theta, T);
-        auto t1 = Clock::now();
+        double t1 = cpu_seconds();
         f = eng.expected_features(m.start, T);
-        auto t2 = Clock::now();
-        tb.push_back(std::chrono::duration<double>(t1 - t0).count());
-        tf.push_back(std::chrono::duration<double>(t2 - t1).count());
+        double t2 = cpu_seconds();
+        tb.push_back(t1 - t0);
+        tf.push_back(t2 - t1);
+        wb.push_back(std::chrono::duration<double>(Clock::now() - w0).count());
     }
     // Compulsory traffic per step (gathers and scatters counted as one 8-byte access):
     // backward: weight 8 + column 4 + gathered W 8 per nonzero, row pointer 4 per row,
@@ -190,25 +204,27 @@ void bench_bandwidth(int S, int reps)
     size_t n = (size_t)nnz;
     std::vector<double> src(n, 1.0), dst(n, 0.0);
     std::vector<double> tc;
-    for (int rep = 0; rep < std::max(3, reps); ++rep) {
-        auto t0 = Clock::now();
+    std::memcpy(dst.data(), src.data(), n * sizeof(double)); // page in
+    for (int rep = 0; rep < std::max(5, reps); ++rep) {
+        double t0 = cpu_seconds();
         std::memcpy(dst.data(), src.data(), n * sizeof(double));
-        tc.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+        tc.push_back(cpu_seconds() - t0);
         src[rep % n] += dst[(rep * 7) % n];
     }
     double copy_bw = 2.0 * n * sizeof(double) / median(tc) / 1e9;
-    std::printf("trajectory soft VI, %d steps, %.0f nonzeros: backward median %.3f s, forward median %.3f s "
-                "(%d runs); effective bandwidth %.2f GB/s\n",
-                T, nnz, median(tb), median(tf), reps, bw);
+    std::printf("trajectory soft VI, %d steps, %.0f nonzeros: backward median %.3f s, forward median %.3f s CPU "
+                "(%d runs; median wall of both %.3f s); effective bandwidth %.2f GB/s\n",
+                T, nnz, median(tb), median(tf), reps, median(wb), bw);
     std::printf("streaming copy (memcpy, %.0f MB): %.2f GB/s (read + write)\n", n * 8.0 / 1e6, copy_bw);
     std::printf("ratio soft VI / copy: %.2f (target >= 0.33); check sum %.6g\n", bw / copy_bw, f.sum());
+    std::fflush(stdout);
 }
 
 } // namespace
 
 int main(int argc, char **argv)
 {
-    int states = 1000000, reps = 5;
+    int states = 1000000, reps = 5, window = 1024;
     bool large = true;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
@@ -216,21 +232,26 @@ int main(int argc, char **argv)
             states = std::atoi(argv[++i]);
         else if (a == "--repeats" && i + 1 < argc)
             reps = std::atoi(argv[++i]);
+        else if (a == "--window" && i + 1 < argc)
+            window = std::atoi(argv[++i]);
         else if (a == "--no-large")
             large = false;
         else {
             std::fprintf(stderr,
-                         "usage: memtirl_learner_bench [--states S] [--repeats R] [--no-large]\n"
+                         "usage: memtirl_learner_bench [--states S] [--repeats R] [--window W] [--no-large]\n"
                          "prints medians of ME-MTIRL (64 demos), the causal pass, and the soft-VI\n"
-                         "bandwidth on a synthetic MDP of S states (default 1000000) vs memcpy\n");
+                         "bandwidth on a synthetic MDP of S states (default 1000000; successors within\n"
+                         "+-W states, default 1024, 0 = anywhere) vs memcpy\n");
             return 2;
         }
     }
     if (states < 10 || reps < 1)
         return 2;
     bench_memtirl(reps);
+    std::fflush(stdout);
     bench_causal_pass(reps);
+    std::fflush(stdout);
     if (large)
-        bench_bandwidth(states, reps);
+        bench_bandwidth(states, reps, window);
     return 0;
 }
