@@ -113,8 +113,10 @@ int ex_inspected_has(const ex_inspected_t *in, int32_t id)
 
 int ex_effective_prediction(int pred, int32_t id, int list_status, const ex_inspected_t *in)
 {
-    if (pred != OM_PRED_UNKNOWN && list_status == OM_LIST_UNAVAILABLE && in &&
-        !ex_inspected_has(in, id))
+    if (pred == OM_PRED_UNKNOWN || !in || ex_inspected_has(in, id))
+        return pred;
+    /* judged by a roll: only its list's blemishes exist for the MDP */
+    if (list_status == OM_LIST_UNAVAILABLE || pred == OM_PRED_UNBLEMISHED)
         return OM_PRED_UNKNOWN;
     return pred;
 }

@@ -639,6 +639,20 @@ TEST(RollPredictions, AreForgottenWithTheirList)
     w = wm.world();
     ASSERT_EQ(map(w, F(1, -1, -1, 1), &in, &s), EX_MAP_OK);
     EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_BLEMISHED, OM_GRIPPER_HOME, OM_LIST_NOT_EMPTY));
+    // a roll reports only blemishes: one it found good is unknown to the MDP
+    ASSERT_EQ(map(w, F(2), &in, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_UNKNOWN, OM_GRIPPER_HOME, OM_LIST_NOT_EMPTY));
+    // ... which is the MDP's outcome of a roll that lists nothing
+    wm.list.clear();
+    wm.m.list_status = OM_LIST_EMPTY;
+    w = wm.world();
+    ASSERT_EQ(map(w, F(2), &in, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_CONVEYOR, OM_PRED_UNKNOWN, OM_GRIPPER_HOME, OM_LIST_EMPTY));
+    int before = state_of(OM_ONION_IN_BIN, OM_PRED_BLEMISHED, OM_GRIPPER_HOME, OM_LIST_UNAVAILABLE);
+    EXPECT_GT(om_transition_prob(before, OM_ACT_INSPECT_WITHOUT_PICKING, s), 0.0);
+    // a close inspection's verdict stays
+    ASSERT_EQ(map(w, F(3), &in, &s), EX_MAP_OK);
+    EXPECT_EQ(s, state_of(OM_ONION_PLACED, OM_PRED_UNBLEMISHED, OM_GRIPPER_HOME, OM_LIST_EMPTY));
 }
 
 TEST(RollPredictions, TheInspectedRingIsBounded)

@@ -84,10 +84,12 @@ int ex_inspected_has(const ex_inspected_t *in, int32_t id);
 
 /**
  * The prediction factor the MDP sees for onion @p id with reported prediction
- * @p pred: a roll's predictions live only as long as its list, so with the
- * list unavailable an onion judged only by a roll is unknown again (the MDP
- * forgets the list when ClaimNextInList finds it empty). @p in may be NULL
- * (every prediction then counts as a close inspection's).
+ * @p pred. A close inspection's prediction is what it is. A roll's exist for
+ * the MDP only as the blemishes of its list: with the list unavailable an
+ * onion judged only by a roll is unknown again (the MDP forgets the list when
+ * ClaimNextInList finds it empty), and one the roll found unblemished is
+ * unknown (a roll that lists nothing leaves the focus unknown).
+ * @p in may be NULL (every prediction then counts as a close inspection's).
  */
 int ex_effective_prediction(int pred, int32_t id, int list_status, const ex_inspected_t *in);
 
