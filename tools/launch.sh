@@ -29,7 +29,8 @@ usage: tools/launch.sh [options]
 Runs the memtirl main job end to end (installs missing packages and builds first).
 
 options:
-  --method M        learning method: memtirl (default), emmlirl, dpmbirl, maxent
+  --method LIST     learning methods, comma-separated, each learning from the same
+                    demonstrations: memtirl (default), emmlirl, dpmbirl, maxent
   --episodes N      expert demonstrations to record (default $episodes)
   --seeds K         evaluation seeds: each behaviour runs on K seeded sets of
                     batches and the table averages them (default $seeds)
@@ -73,7 +74,11 @@ while [ $# -gt 0 ]; do
 done
 
 is_uint() { [[ "$1" =~ ^[0-9]+$ ]]; }
-case "$method" in memtirl|emmlirl|dpmbirl|maxent) ;; *) echo "launch: unknown --method '$method'" >&2; exit 1 ;; esac
+IFS=',' read -r -a methods <<<"$method"
+[ ${#methods[@]} -ge 1 ] || { echo "launch: --method is empty" >&2; exit 1; }
+for m in "${methods[@]}"; do
+  case "$m" in memtirl|emmlirl|dpmbirl|maxent) ;; *) echo "launch: unknown method '$m'" >&2; exit 1 ;; esac
+done
 is_uint "$episodes" && [ "$episodes" -ge 1 ] || { echo "launch: --episodes must be a positive integer" >&2; exit 1; }
 is_uint "$seeds" && [ "$seeds" -ge 1 ] || { echo "launch: --seeds must be a positive integer" >&2; exit 1; }
 is_uint "$eval_batches" && [ "$eval_batches" -ge 1 ] || { echo "launch: --batches must be a positive integer" >&2; exit 1; }
@@ -182,10 +187,6 @@ run_step() {
 }
 
 # --- the scenario ---------------------------------------------------------------
-IFS=',' read -r -a methods <<<"$method"
-for m in "${methods[@]}"; do
-  case "$m" in memtirl|emmlirl|dpmbirl|maxent) ;; *) echo "launch: unknown method '$m'" >&2; exit 1 ;; esac
-done
 
 t_start=$(date +%s)
 say "run folder $out; LCM $url"
