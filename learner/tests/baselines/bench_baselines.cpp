@@ -1,6 +1,8 @@
 // memtirl-bench-baselines: time EM-MLIRL and DPM-BIRL at their defaults on the
 // onion MDP over the experiment's demonstration counts, and print the medians
 // (seconds per run, DPM-BIRL milliseconds per sweep) with the ILE reached.
+// Times are thread CPU time, because the build machine is shared and wall
+// time mostly measures the other jobs; the wall total is printed as well.
 // Timing is printed, never asserted.
 #include <algorithm>
 #include <chrono>
@@ -8,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <ctime>
 #include <vector>
 
 #include "memtirl/learner/baselines/dpm_birl.hpp"
@@ -25,13 +28,19 @@ void usage(FILE *out) {
                  "usage: memtirl-bench-baselines [--seeds N] [--sizes N,N,...] [--start MODE]\n"
                  "  Runs EM-MLIRL and DPM-BIRL (library defaults) on N demonstrations of 50 steps,\n"
                  "  half from each published behaviour, for every size and seed 1..N, and prints\n"
-                 "  per size the median seconds per run of each method, DPM-BIRL's median\n"
+                 "  per size the median CPU seconds per run of each method, DPM-BIRL's median CPU\n"
                  "  milliseconds per sweep, and the mean ILE (percent, reached states) and clusters.\n"
                  "  --seeds N     seeds per size (default 3)\n"
                  "  --sizes LIST  demonstration counts (default 2,4,8,16,32,64,128)\n"
                  "  --start MODE  start distribution: single, conveyor-empty-list (default),\n"
                  "                conveyor, uniform\n"
                  "exit: 0 done, 1 a method failed, 2 bad usage\n");
+}
+
+double cpu_now() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 double median(std::vector<double> v) {
@@ -118,9 +127,10 @@ int main(int argc, char **argv) {
                 om_start_mode_name(start), seeds, em_defaults.clusters, em_defaults.restarts,
                 em_defaults.em_iterations, em_defaults.mstep_iterations, dpm_defaults.iterations,
                 dpm_defaults.burn_in, dpm_defaults.weight_steps);
-    std::printf("%5s | %10s %9s %8s | %10s %9s %9s %8s\n", "N", "em s/run", "em ILE%", "em D",
+    std::printf("%5s | %10s %9s %8s | %10s %9s %9s %8s   (CPU time)\n", "N", "em s/run", "em ILE%", "em D",
                 "dpm s/run", "ms/sweep", "dpm ILE%", "dpm D");
     double em_total = 0, dpm_total = 0;
+    const auto wall0 = std::chrono::steady_clock::now();
     for (int n : sizes) {
         Stats em, dpm;
         for (int seed = 1; seed <= seeds; ++seed) {
@@ -128,9 +138,9 @@ int main(int argc, char **argv) {
                 baselines::testing::sample_demos(*mdp, n / 2, 50, 1000 + static_cast<uint64_t>(seed));
             EmMlirlOptions eo;
             eo.seed = static_cast<uint64_t>(seed);
-            auto t0 = std::chrono::steady_clock::now();
+            double t0 = cpu_now();
             Expected<MultiTaskResult> er = em_mlirl_learn(*mdp, demos, eo);
-            double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            double s = cpu_now() - t0;
             if (!er) {
                 std::fprintf(stderr, "EM-MLIRL N=%d seed %d: %s\n", n, seed, er.error().c_str());
                 return 1;
@@ -141,15 +151,15 @@ int main(int argc, char **argv) {
             DpmBirlOptions d;
             d.seed = static_cast<uint64_t>(seed);
             d.max_clusters = 6;
-            t0 = std::chrono::steady_clock::now();
+            t0 = cpu_now();
             Expected<DpmBirlResult> dr = dpm_birl_sample(*mdp, demos, d);
-            s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            s = cpu_now() - t0;
             if (!dr) {
                 std::fprintf(stderr, "DPM-BIRL N=%d seed %d: %s\n", n, seed, dr.error().c_str());
                 return 1;
             }
             dpm.seconds.push_back(s);
-            dpm.sweep_ms.push_back(1e3 * dr->trace.seconds_per_sweep);
+            dpm.sweep_ms.push_back(1e3 * s / d.iterations);
             dpm_total += s;
             if (!evaluate(*mdp, demos, dr->result, dpm)) return 1;
         }
@@ -158,7 +168,8 @@ int main(int argc, char **argv) {
                     mean(dpm.ile_pct), mean(dpm.clusters));
         std::fflush(stdout);
     }
-    std::printf("total: EM-MLIRL %.1f s, DPM-BIRL %.1f s for %zu sizes x %d seeds\n", em_total, dpm_total,
-                sizes.size(), seeds);
+    std::printf("total CPU: EM-MLIRL %.1f s, DPM-BIRL %.1f s for %zu sizes x %d seeds (wall %.1f s)\n", em_total,
+                dpm_total, sizes.size(), seeds,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
     return 0;
 }
