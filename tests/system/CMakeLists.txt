@@ -15,3 +15,7 @@ add_test(NAME system.replay_gives_same_model
                  ${CMAKE_BINARY_DIR} ${run} 7672)
 set_tests_properties(system.replay_gives_same_model PROPERTIES LABELS integration TIMEOUT 600
                      FIXTURES_REQUIRED system_run)
+add_test(NAME system.crash_is_reported
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/crash_reported.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR} 7673)
+set_tests_properties(system.crash_is_reported PROPERTIES LABELS integration TIMEOUT 300)
