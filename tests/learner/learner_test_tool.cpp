@@ -208,6 +208,8 @@ struct StatusWatch {
         last = *m;
         if (keep && all.size() < 100000) all.emplace_back(since(t0), *m);
     }
+    // Plain function: LCM's member subscriptions break under -fsanitize=vptr.
+    static void cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::learner_status_t *m, StatusWatch *w) { w->on(r, c, m); }
 };
 
 void print_status(const memtirl::learner_status_t &s)
@@ -229,7 +231,7 @@ int cmd_wait_status(const Args &a)
     lcm::LCM lcm(url_of(a));
     if (!lcm.good()) return 2;
     StatusWatch w;
-    lcm.subscribe("LEARNER_STATUS", &StatusWatch::on, &w);
+    lcm.subscribeFunction("LEARNER_STATUS", &StatusWatch::cb, &w);
     const double timeout = a.num("timeout", 10);
     const long held = long(a.num("held", -1));
     const long models = long(a.num("models", -1));
@@ -267,6 +269,7 @@ struct ModelWatch {
         if (model_id && m->model_id != model_id) return;
         model = *m;
     }
+    static void cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::learned_model_t *m, ModelWatch *w) { w->on(r, c, m); }
 };
 
 int cmd_wait_model(const Args &a)
@@ -276,7 +279,7 @@ int cmd_wait_model(const Args &a)
     ModelWatch w;
     w.request_id = int64_t(a.num("request-id", 0));
     w.model_id = int64_t(a.num("model-id", 0));
-    lcm.subscribe("LEARNED_MODEL", &ModelWatch::on, &w);
+    lcm.subscribeFunction("LEARNED_MODEL", &ModelWatch::cb, &w);
     // Lets a script know the subscription is in place before it starts a publisher.
     if (a.has("ready-file")) {
         FILE *f = std::fopen(a.str("ready-file").c_str(), "w");
@@ -323,7 +326,7 @@ int cmd_status_rate(const Args &a)
     if (!lcm.good()) return 2;
     StatusWatch w;
     w.keep = true;
-    lcm.subscribe("LEARNER_STATUS", &StatusWatch::on, &w);
+    lcm.subscribeFunction("LEARNER_STATUS", &StatusWatch::cb, &w);
     const double duration = a.num("duration", 5);
     const double max_gap = a.num("max-gap", 1.5);
     const bool learning = a.has("learning");
@@ -365,7 +368,7 @@ int cmd_watch_status(const Args &a)
     lcm::LCM lcm(url_of(a));
     if (!lcm.good()) return 2;
     StatusWatch w;
-    lcm.subscribe("LEARNER_STATUS", &StatusWatch::on, &w);
+    lcm.subscribeFunction("LEARNER_STATUS", &StatusWatch::cb, &w);
     const std::string out = a.str("out");
     const double duration = a.num("duration", 30);
     int64_t seq = -1;
@@ -498,7 +501,7 @@ int cmd_garbage(const Args &a)
 
     // Now check the daemon's counters (they start at 0: the test gives it a fresh process).
     StatusWatch w;
-    lcm.subscribe("LEARNER_STATUS", &StatusWatch::on, &w);
+    lcm.subscribeFunction("LEARNER_STATUS", &StatusWatch::cb, &w);
     const double timeout = a.num("timeout", 10);
     const auto t1 = Clock::now();
     while (since(t1) < timeout) {
@@ -532,7 +535,7 @@ int cmd_ingest(const Args &a)
     Sampler smp;
     if (!lcm.good() || !smp.init(a)) return 2;
     StatusWatch w;
-    lcm.subscribe("LEARNER_STATUS", &StatusWatch::on, &w);
+    lcm.subscribeFunction("LEARNER_STATUS", &StatusWatch::cb, &w);
     const long n = long(a.num("n", 20000));
     const double rate = a.num("rate", 5000);
     const int64_t first = int64_t(a.num("first-id", 1));

@@ -209,6 +209,10 @@ struct LearnWatcher {
     {
         if (m->request_id == request_id) model = *m;
     }
+    // Plain functions, not member subscriptions: LCM's pointer-to-member
+    // dispatch breaks under GCC's -fsanitize=vptr.
+    static void status_cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::learner_status_t *m, LearnWatcher *w) { w->on_status(r, c, m); }
+    static void model_cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::learned_model_t *m, LearnWatcher *w) { w->on_model(r, c, m); }
 };
 
 int cmd_learn(int argc, char **argv)
@@ -268,8 +272,8 @@ int cmd_learn(int argc, char **argv)
     // Unique enough across clients: microseconds since the epoch, never 0.
     w.request_id = wall_utime() ^ (int64_t(getpid()) << 48);
     if (w.request_id <= 0) w.request_id = -w.request_id + 1;
-    lcm.subscribe("LEARNER_STATUS", &LearnWatcher::on_status, &w);
-    lcm.subscribe("LEARNED_MODEL", &LearnWatcher::on_model, &w);
+    lcm.subscribeFunction("LEARNER_STATUS", &LearnWatcher::status_cb, &w);
+    lcm.subscribeFunction("LEARNED_MODEL", &LearnWatcher::model_cb, &w);
 
     memtirl::learn_request_t req;
     req.utime = wall_utime();
@@ -346,6 +350,9 @@ struct StatusWatcher {
     void on_learner(const lcm::ReceiveBuffer *, const std::string &, const memtirl::learner_status_t *m) { learner = *m; }
     void on_sim(const lcm::ReceiveBuffer *, const std::string &, const memtirl::sim_status_t *m) { sim = *m; }
     void on_executor(const lcm::ReceiveBuffer *, const std::string &, const memtirl::executor_status_t *m) { executor = *m; }
+    static void learner_cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::learner_status_t *m, StatusWatcher *w) { w->on_learner(r, c, m); }
+    static void sim_cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::sim_status_t *m, StatusWatcher *w) { w->on_sim(r, c, m); }
+    static void executor_cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::executor_status_t *m, StatusWatcher *w) { w->on_executor(r, c, m); }
 };
 
 int cmd_status(int argc, char **argv)
@@ -379,9 +386,9 @@ int cmd_status(int argc, char **argv)
         return kLcm;
     }
     StatusWatcher w;
-    lcm.subscribe("LEARNER_STATUS", &StatusWatcher::on_learner, &w);
-    lcm.subscribe("SIM_STATUS", &StatusWatcher::on_sim, &w);
-    lcm.subscribe("EXECUTOR_STATUS", &StatusWatcher::on_executor, &w);
+    lcm.subscribeFunction("LEARNER_STATUS", &StatusWatcher::learner_cb, &w);
+    lcm.subscribeFunction("SIM_STATUS", &StatusWatcher::sim_cb, &w);
+    lcm.subscribeFunction("EXECUTOR_STATUS", &StatusWatcher::executor_cb, &w);
     const auto t0 = Clock::now();
     while (since(t0) < window) {
         int ms = int((window - since(t0)) * 1000) + 1;

@@ -133,6 +133,12 @@ private:
     void on_demonstration(const lcm::ReceiveBuffer *rbuf, const std::string &channel);
     void on_request(const lcm::ReceiveBuffer *rbuf, const std::string &channel);
     void on_label(const lcm::ReceiveBuffer *rbuf, const std::string &channel);
+    // LCM's member-function subscriptions call through a pointer to member,
+    // which GCC's -fsanitize=vptr breaks (the handler gets a bogus object);
+    // plain functions with a context pointer work under every build.
+    static void demo_cb(const lcm::ReceiveBuffer *r, const std::string &c, Daemon *d) { d->on_demonstration(r, c); }
+    static void request_cb(const lcm::ReceiveBuffer *r, const std::string &c, Daemon *d) { d->on_request(r, c); }
+    static void label_cb(const lcm::ReceiveBuffer *r, const std::string &c, Daemon *d) { d->on_label(r, c); }
 
     // --- loop pieces ---
     void commit_batch();
@@ -257,12 +263,12 @@ int Daemon::init()
     // LCM drops a message when its subscription's queue is full (30 by
     // default): that, not the kernel buffer, is what loses demonstrations in
     // a burst. The queue is bounded and sized for a second of bursts.
-    lcm::Subscription *sub = lcm_->subscribe("DEMONSTRATION", &Daemon::on_demonstration, this);
+    lcm::Subscription *sub = lcm_->subscribeFunction("DEMONSTRATION", &Daemon::demo_cb, this);
     if (sub) sub->setQueueCapacity(int(cfg_.lcm_queue));
-    sub = lcm_->subscribe("LEARN_REQUEST", &Daemon::on_request, this);
+    sub = lcm_->subscribeFunction("LEARN_REQUEST", &Daemon::request_cb, this);
     if (sub) sub->setQueueCapacity(int(cfg_.max_queue) * 4 + 16);
     if (cfg_.evaluate_labels) {
-        sub = lcm_->subscribe("DEMONSTRATION_LABEL", &Daemon::on_label, this);
+        sub = lcm_->subscribeFunction("DEMONSTRATION_LABEL", &Daemon::label_cb, this);
         if (sub) sub->setQueueCapacity(int(cfg_.lcm_queue));
     }
 
