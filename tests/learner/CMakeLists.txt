@@ -1,5 +1,10 @@
 # Integration tests of memtirl-learner and the memtirl CLI (label
 # "integration"); each test has its own LCM port in 7650-7669.
+# They need the daemon (learner/daemon, built with the learner component).
+if(NOT TARGET memtirl-learner OR NOT TARGET memtirl)
+  message(STATUS "tests/learner: skipped (memtirl-learner or memtirl is not part of this build)")
+  return()
+endif()
 add_executable(learner_test_tool learner_test_tool.cpp)
 target_link_libraries(learner_test_tool PRIVATE memtirl_learner memtirl_domain memtirl_lcmtypes_cpp
                                         PkgConfig::LCM)

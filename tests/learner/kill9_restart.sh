@@ -48,5 +48,18 @@ rc=0
 "$BIN/memtirl" learn --method memtirl --max-iterations 20 --wait --timeout 180 --lcm-url "$URL" >"$WORK/new.txt" || rc=$?
 head -1 "$WORK/new.txt"
 [ $rc -eq 0 ] || fail "a new request after the restart exited $rc"
+"$TOOL" wait-status --url "$URL" --timeout 5 >"$WORK/final.txt" || fail "no status"
+held_final=$(sed -E 's/.*held=([0-9]+).*/\1/' "$WORK/final.txt")
+stop_daemon
+
+# A torn tail (half a record after the last good one) is reported and cut off.
+good_size=$(stat -c %s "$STORE/store.log")
+head -c 100 "$STORE/store.log" | tail -c 37 >>"$STORE/store.log"
+start_daemon daemon3
+"$TOOL" wait-status --url "$URL" --timeout 5 --held "$held_final" --error-contains "store:" >"$WORK/repaired.txt" \
+  || fail "the torn tail was not reported in last_error, or demonstrations were lost"
+[ "$(stat -c %s "$STORE/store.log")" -eq "$good_size" ] || fail "the torn tail was not cut off"
+ls "$STORE"/store.log.corrupt-* >/dev/null || fail "the cut bytes were not saved"
+grep -q "cut 37 bytes" "$WORK/daemon3.log" || fail "no report on stderr"
 stop_daemon
 echo PASS
