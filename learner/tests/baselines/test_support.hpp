@@ -52,12 +52,14 @@ inline std::vector<Trajectory> sample_demos(const TabularMdp &mdp, int per_behav
             y.id = static_cast<int64_t>(demos.size());
             y.label = b;
             const int s0 = om_rng_categorical(&rng, mdp.start.data(), mdp.num_states);
-            std::vector<int32_t> st(static_cast<size_t>(steps + 1)), ac(static_cast<size_t>(steps));
+            // int32_t is the domain's index type; it is int on every supported target.
+            static_assert(sizeof(int32_t) == sizeof(int), "index types differ");
+            y.states.resize(static_cast<size_t>(steps + 1));
+            y.actions.resize(static_cast<size_t>(steps));
             EXPECT_EQ(om_sample_trajectory(policies[static_cast<size_t>(b)].data(), s0, steps, &rng,
-                                           st.data(), ac.data()),
+                                           reinterpret_cast<int32_t *>(y.states.data()),
+                                           reinterpret_cast<int32_t *>(y.actions.data())),
                       0);
-            y.states.assign(st.begin(), st.end());
-            y.actions.assign(ac.begin(), ac.end());
             demos.push_back(std::move(y));
         }
     }
