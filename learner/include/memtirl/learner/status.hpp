@@ -48,11 +48,14 @@ public:
     Expected(Status status) : status_(std::move(status)) {}  // NOLINT: implicit by design
     bool has_value() const { return value_.has_value(); }
     explicit operator bool() const { return has_value(); }
-    /** The value; call only when has_value(). */
-    T &value() { return *value_; }
-    const T &value() const { return *value_; }
-    T &operator*() { return *value_; }
-    const T &operator*() const { return *value_; }
+    /** The value; call only when has_value(). On a temporary Expected the
+     *  value is moved out, so `for (auto &x : *f())` does not dangle. */
+    T &value() & { return *value_; }
+    const T &value() const & { return *value_; }
+    T value() && { return std::move(*value_); }
+    T &operator*() & { return *value_; }
+    const T &operator*() const & { return *value_; }
+    T operator*() && { return std::move(*value_); }
     T *operator->() { return &*value_; }
     const T *operator->() const { return &*value_; }
     /** Status::ok() when a value is present. */
