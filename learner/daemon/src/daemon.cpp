@@ -241,6 +241,10 @@ int Daemon::init()
     if (!cfg_.store_dir.empty())
         std::fprintf(stderr, "memtirl-learner: store %s: %zu demonstrations, %zu models, %zu duplicates skipped\n",
                      store_.log().path().c_str(), rep.demos, rep.models, rep.duplicates);
+    if (rep.compacted)
+        std::fprintf(stderr, "memtirl-learner: store compacted (%zu models): %llu -> %llu bytes\n",
+                     rep.models, (unsigned long long)rep.bytes_before_compaction,
+                     (unsigned long long)rep.bytes_after_compaction);
     next_model_id_ = store_.last_model_id() + 1;
     st_.last_model_id = store_.last_model_id();
 

@@ -72,6 +72,29 @@ Status write_all(int fd, const uint8_t *p, size_t n, const std::string &path)
     return Status::ok();
 }
 
+/** Appends one framed record (header + payload) to @p out. */
+void frame_record(std::vector<uint8_t> &out, uint32_t type, const uint8_t *payload, size_t len)
+{
+    uint8_t h[kRecordHeaderBytes];
+    put32(h, kRecordMagic);
+    put32(h + 4, type);
+    put32(h + 8, uint32_t(len));
+    put32(h + 12, record_crc(type, uint32_t(len), payload));
+    out.insert(out.end(), h, h + sizeof h);
+    out.insert(out.end(), payload, payload + len);
+}
+
+void sync_dir_of(const std::string &path)
+{
+    const size_t slash = path.find_last_of('/');
+    const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+    int dfd = ::open(dir.empty() ? "/" : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        fsync(dfd);
+        ::close(dfd);
+    }
+}
+
 /** Reads exactly @p n bytes at @p off; false on error or end of file. */
 bool pread_all(int fd, uint8_t *p, size_t n, uint64_t off)
 {
@@ -171,14 +194,7 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
         Status st = write_all(fd, reinterpret_cast<const uint8_t *>(kStoreMagic), sizeof kStoreMagic, path);
         if (!st) return fail(st);
         if (fdatasync(fd) != 0) return fail(io_error("fdatasync", path));
-        // The new file's directory entry must be durable too.
-        const size_t slash = path.find_last_of('/');
-        const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
-        int dfd = ::open(dir.empty() ? "/" : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-        if (dfd >= 0) {
-            fsync(dfd);
-            ::close(dfd);
-        }
+        sync_dir_of(path); // the new file's directory entry must be durable too
         fd_ = fd;
         path_ = path;
         size_ = sizeof kStoreMagic;
@@ -269,13 +285,7 @@ Status RecordLog::stage(uint32_t type, const uint8_t *payload, size_t len)
     if (fd_ < 0) return Status::error(memtirl::learner::ErrorCode::kInternal, "store not open");
     if (len > kMaxRecordPayload)
         return Status::invalid("record of " + std::to_string(len) + " bytes exceeds the maximum");
-    uint8_t h[kRecordHeaderBytes];
-    put32(h, kRecordMagic);
-    put32(h + 4, type);
-    put32(h + 8, uint32_t(len));
-    put32(h + 12, record_crc(type, uint32_t(len), payload));
-    staged_.insert(staged_.end(), h, h + sizeof h);
-    staged_.insert(staged_.end(), payload, payload + len);
+    frame_record(staged_, type, payload, len);
     ++staged_count_;
     return Status::ok();
 }
@@ -326,7 +336,14 @@ Status DemoStore::open(const std::string &dir, size_t max_demos, OpenReport *rep
         errno = ENOTDIR;
         return io_error("store directory", dir);
     }
+    const std::string path = dir + "/store.log";
+    const std::string compact_path = path + ".compact";
+    // A crash during a compaction leaves the old log intact and a partial new one.
+    ::unlink(compact_path.c_str());
     OpenReport rep;
+    // What a compaction would keep: the loaded demonstrations' records, framed.
+    std::vector<uint8_t> kept;
+    std::vector<uint8_t> max_id_model;
     auto visit = [&](uint32_t type, const uint8_t *p, uint32_t len) -> bool {
         if (type == kRecordDemonstration) {
             Demo d;
@@ -341,6 +358,7 @@ Status DemoStore::open(const std::string &dir, size_t max_demos, OpenReport *rep
             }
             ids_.insert(d.id);
             demos_.push_back(std::move(d));
+            frame_record(kept, kRecordDemonstration, p, len);
             return true;
         }
         if (type == kRecordModel) {
@@ -355,15 +373,49 @@ Status DemoStore::open(const std::string &dir, size_t max_demos, OpenReport *rep
             // Failed and cancelled runs are stored too (their ids must not be
             // reused) but only a successful model is served after a restart.
             if (m.status == memtirl::learned_model_t::STATUS_OK) last_model_.assign(p, p + len);
-            if (m.model_id > last_model_id_) last_model_id_ = m.model_id;
+            if (m.model_id >= last_model_id_) {
+                last_model_id_ = m.model_id;
+                max_id_model.assign(p, p + len);
+            }
             ++rep.models;
             return true;
         }
         return false; // an unknown type means a newer or broken writer: stop here
     };
-    Status s = log_.open(dir + "/store.log", visit, &rep.log);
+    Status s = log_.open(path, visit, &rep.log);
     if (!s) return s;
     rep.demos = demos_.size();
+
+    // Every run appends a model; past kCompactModels of them, rewrite the log
+    // as the held demonstrations, the last successful model and the model
+    // with the highest id (so ids are never reused). Skipped when records
+    // beyond max_demos are on disk: those must not be dropped.
+    if (rep.models > kCompactModels && rep.over_capacity == 0) {
+        std::vector<uint8_t> out(kStoreMagic, kStoreMagic + sizeof kStoreMagic);
+        out.insert(out.end(), kept.begin(), kept.end());
+        if (!last_model_.empty()) frame_record(out, kRecordModel, last_model_.data(), last_model_.size());
+        if (!max_id_model.empty() && max_id_model != last_model_)
+            frame_record(out, kRecordModel, max_id_model.data(), max_id_model.size());
+        const uint64_t before = log_.size();
+        int fd = ::open(compact_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (fd < 0) return io_error("open", compact_path);
+        Status w = write_all(fd, out.data(), out.size(), compact_path);
+        if (w && fsync(fd) != 0) w = io_error("fsync", compact_path);
+        ::close(fd);
+        if (!w) {
+            ::unlink(compact_path.c_str());
+            return w;
+        }
+        log_.close();
+        if (::rename(compact_path.c_str(), path.c_str()) != 0) return io_error("rename", compact_path);
+        sync_dir_of(path);
+        LoadReport again;
+        s = log_.open(path, [](uint32_t, const uint8_t *, uint32_t) { return true; }, &again);
+        if (!s) return s;
+        rep.compacted = true;
+        rep.bytes_before_compaction = before;
+        rep.bytes_after_compaction = log_.size();
+    }
     if (report) *report = rep;
     return Status::ok();
 }

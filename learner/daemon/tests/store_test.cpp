@@ -267,3 +267,72 @@ TEST(Store, MemoryOnlyModeKeepsNothingOnDisk)
     EXPECT_EQ(s.demos().size(), 1u);
     EXPECT_FALSE(s.log().is_open());
 }
+
+TEST(Store, CompactsManyModelsAndKeepsEverythingThatMatters)
+{
+    TempDir dir;
+    const std::string log = dir.path + "/store.log";
+    const size_t models = kCompactModels + 4;
+    {
+        DemoStore s;
+        ASSERT_TRUE(s.open(dir.path, 100, nullptr).is_ok());
+        for (int64_t id = 1; id <= 30; ++id) stage(s, id);
+        ASSERT_TRUE(s.commit().has_value());
+        for (size_t k = 1; k <= models; ++k) {
+            // The highest id is a cancelled run; the last successful one comes before it.
+            const bool ok = k < models;
+            auto mb = encode_model(int64_t(k), ok ? memtirl::learned_model_t::STATUS_OK
+                                                  : memtirl::learned_model_t::STATUS_CANCELLED);
+            ASSERT_TRUE(s.append_model(mb.data(), mb.size(), int64_t(k), ok).is_ok());
+            stage(s, 100 + int64_t(k)); // demonstrations keep arriving between runs
+            ASSERT_TRUE(s.commit().has_value());
+        }
+    }
+    const uint64_t before = file_size(log);
+    DemoStore s;
+    DemoStore::OpenReport rep;
+    ASSERT_TRUE(s.open(dir.path, 100, &rep).is_ok());
+    EXPECT_TRUE(rep.compacted);
+    EXPECT_EQ(rep.bytes_before_compaction, before);
+    EXPECT_LT(file_size(log), before);
+    EXPECT_EQ(file_size(log), rep.bytes_after_compaction);
+    EXPECT_EQ(s.demos().size(), 30u + models);
+    EXPECT_EQ(s.last_model_id(), int64_t(models));
+    memtirl::learned_model_t last;
+    ASSERT_GT(last.decode(s.last_model().data(), 0, int(s.last_model().size())), 0);
+    EXPECT_EQ(last.model_id, int64_t(models) - 1);
+
+    // The compacted file reloads to the same state, needs no further compaction,
+    // and takes appends.
+    const auto compacted = read_file(log);
+    EXPECT_EQ(stage(s, 999), StageResult::kStaged);
+    ASSERT_TRUE(s.commit().has_value());
+    DemoStore r;
+    DemoStore::OpenReport rep2;
+    ASSERT_TRUE(r.open(dir.path, 100, &rep2).is_ok());
+    EXPECT_FALSE(rep2.compacted);
+    EXPECT_FALSE(rep2.log.truncated);
+    EXPECT_EQ(rep2.models, 2u);
+    EXPECT_EQ(r.demos().size(), 31u + models);
+    EXPECT_EQ(r.last_model_id(), int64_t(models));
+    for (size_t i = 0; i < s.demos().size(); ++i) EXPECT_EQ(r.demos()[i].id, s.demos()[i].id);
+    const auto now = read_file(log);
+    ASSERT_GT(now.size(), compacted.size());
+    EXPECT_EQ(std::vector<uint8_t>(now.begin(), now.begin() + long(compacted.size())), compacted);
+}
+
+TEST(Store, StaleCompactionFileIsIgnored)
+{
+    TempDir dir;
+    {
+        DemoStore s;
+        ASSERT_TRUE(s.open(dir.path, 100, nullptr).is_ok());
+        stage(s, 1);
+        ASSERT_TRUE(s.commit().has_value());
+    }
+    write_file(dir.path + "/store.log.compact", std::vector<uint8_t>(100, 0x55));
+    DemoStore s;
+    ASSERT_TRUE(s.open(dir.path, 100, nullptr).is_ok());
+    EXPECT_EQ(s.demos().size(), 1u);
+    EXPECT_EQ(file_size(dir.path + "/store.log.compact"), 0u); // removed
+}

@@ -111,6 +111,9 @@ struct Demo {
     std::vector<int8_t> actions;  ///< steps
 };
 
+/** DemoStore::open compacts the log once it holds more model records than this. */
+constexpr size_t kCompactModels = 16;
+
 /** Outcome of DemoStore::stage(). */
 enum class StageResult { kStaged, kDuplicate, kFull, kError };
 
@@ -127,10 +130,15 @@ public:
         size_t models = 0;         ///< model records seen
         size_t duplicates = 0;     ///< duplicate demonstration records skipped
         size_t over_capacity = 0;  ///< demonstrations beyond max_demos skipped
+        bool compacted = false;    ///< the log was rewritten (more than kCompactModels models)
+        uint64_t bytes_before_compaction = 0;
+        uint64_t bytes_after_compaction = 0;
     };
 
-    /** Opens or creates DIR (one level of mkdir) and reloads it. An empty
-     *  @p dir keeps everything in memory only (no file, nothing survives). */
+    /** Opens or creates DIR (one level of mkdir) and reloads it; compacts the
+     *  log (temp file, fsync, rename, fsync of DIR) when it holds more than
+     *  kCompactModels models. An empty @p dir keeps everything in memory only
+     *  (no file, nothing survives). */
     Status open(const std::string &dir, size_t max_demos, OpenReport *report);
 
     /**
