@@ -128,6 +128,54 @@ TEST(DpmBirl, SamplerTargetsTheGridPosteriorOnATinyProblem) {
     }
 }
 
+// The cluster moves too: with two demonstrations the DP posterior has two
+// partitions, and P(one cluster | data) follows from three integrals over
+// the prior, P(same) / P(split) = [1/(1+alpha) Z_12] / [alpha/(1+alpha) Z_1 Z_2]
+// with Z_S = E_prior[P(y_S | theta)], computed on the grid.
+TEST(DpmBirl, SamplerTargetsThePartitionPosteriorOfTwoDemonstrations) {
+    const TabularMdp mdp = tiny_mdp();
+    const std::vector<Trajectory> demos = {traj({0, 1, 2, 2, 2}, {1, 1, 0, 0}),
+                                           traj({1, 1, 1, 2}, {0, 0, 1})};
+    DpmBirlOptions o;
+    o.alpha = 1.0;
+    o.iterations = 22000;
+    o.burn_in = 2000;
+    o.keep_trace = true;
+    o.seed = 4;
+    const int G = 201;
+    const double lo = -0.6, hi = 0.6, dx = (hi - lo) / (G - 1);
+    double norm = 0, z1 = 0, z2 = 0, z12 = 0;
+    for (int i = 0; i < G; ++i)
+        for (int j = 0; j < G; ++j) {
+            const Eigen::Vector2d th(lo + i * dx, lo + j * dx);
+            const double prior = std::exp(-th.squaredNorm() / (2 * o.prior_sigma * o.prior_sigma));
+            const double l1 = std::exp(tiny_log_likelihood(mdp, {demos[0]}, th, o.beta));
+            const double l2 = std::exp(tiny_log_likelihood(mdp, {demos[1]}, th, o.beta));
+            norm += prior;
+            z1 += prior * l1;
+            z2 += prior * l2;
+            z12 += prior * l1 * l2;
+        }
+    z1 /= norm;
+    z2 /= norm;
+    z12 /= norm;
+    const double same = z12 / (1 + o.alpha), split = o.alpha * z1 * z2 / (1 + o.alpha);
+    const double p_one = same / (same + split);
+    // Both partitions must be plausible, or the test proves little.
+    ASSERT_GT(p_one, 0.15);
+    ASSERT_LT(p_one, 0.85);
+
+    Expected<DpmBirlResult> r = dpm_birl_sample(mdp, demos, o);
+    ASSERT_TRUE(r.has_value()) << r.error();
+    Eigen::VectorXd one(static_cast<int>(r->trace.clusters.size()));
+    for (int k = 0; k < one.size(); ++k) one[k] = r->trace.clusters[static_cast<size_t>(k)] == 1 ? 1.0 : 0.0;
+    double m = 0, se = 0;
+    batch_means(one, 40, m, se);
+    std::printf("P(one cluster): integrated %.4f, sampled %.4f (se %.4f)\n", p_one, m, se);
+    EXPECT_NEAR(m, p_one, 4 * se + 1e-3);
+    EXPECT_LT(se, 0.03) << "the chain is too short to test anything";
+}
+
 TEST(DpmBirl, LogLikelihoodGradientMatchesCentralDifferences) {
     const TabularMdp mdp = onion();
     const std::vector<Trajectory> demos = sample_demos(mdp, 2, 50, 4);
