@@ -169,7 +169,7 @@ TEST(Boltzmann, RowCountsCountEveryStepAndRejectInvalidDemonstrations) {
     EXPECT_FALSE(row_counts(mdp, {}).has_value());
 }
 
-TEST(Random, IsDeterministicAndHasTheRightMoments) {
+TEST(BaselinesRandom, IsDeterministicAndHasTheRightMoments) {
     Random a(42), b(42), c(43);
     double sum = 0, sq = 0;
     bool differs = false;
