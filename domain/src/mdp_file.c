@@ -335,9 +335,11 @@ static int parse_mdp(reader_t *r, const json_node_t *root, mdp_file_t *m)
     return 0;
 }
 
-int mdp_file_read(const char *path, mdp_file_t *out, char *err, size_t errlen)
+/* Reads @p path as JSON and hands the document to @p parse; the document is
+ * freed whatever happens. */
+static int read_json_file(const char *path, char *err, size_t errlen,
+                          int (*parse)(reader_t *, const json_node_t *, void *), void *out)
 {
-    memset(out, 0, sizeof(*out));
     char *text = json_read_file(path, MDP_FILE_MAX_BYTES, err, errlen);
     if (!text)
         return -1;
@@ -350,8 +352,20 @@ int mdp_file_read(const char *path, mdp_file_t *out, char *err, size_t errlen)
         return -1;
     }
     reader_t r = {path, err, errlen};
-    rc = parse_mdp(&r, doc.root, out);
+    rc = parse(&r, doc.root, out);
     json_free(&doc);
+    return rc;
+}
+
+static int parse_mdp_any(reader_t *r, const json_node_t *root, void *out)
+{
+    return parse_mdp(r, root, out);
+}
+
+int mdp_file_read(const char *path, mdp_file_t *out, char *err, size_t errlen)
+{
+    memset(out, 0, sizeof(*out));
+    int rc = read_json_file(path, err, errlen, parse_mdp_any, out);
     if (rc != 0)
         mdp_file_free(out);
     return rc;
@@ -449,23 +463,15 @@ static int parse_trajectories(reader_t *r, const json_node_t *root, mdp_trajecto
     return 0;
 }
 
+static int parse_trajectories_any(reader_t *r, const json_node_t *root, void *out)
+{
+    return parse_trajectories(r, root, out);
+}
+
 int mdp_trajectories_read(const char *path, mdp_trajectory_set_t *out, char *err, size_t errlen)
 {
     memset(out, 0, sizeof(*out));
-    char *text = json_read_file(path, MDP_FILE_MAX_BYTES, err, errlen);
-    if (!text)
-        return -1;
-    json_doc_t doc;
-    char jerr[160];
-    int rc = json_parse(text, &doc, jerr, sizeof(jerr));
-    free(text);
-    if (rc != 0) {
-        snprintf(err, errlen, "%s:%s", path, jerr);
-        return -1;
-    }
-    reader_t r = {path, err, errlen};
-    rc = parse_trajectories(&r, doc.root, out);
-    json_free(&doc);
+    int rc = read_json_file(path, err, errlen, parse_trajectories_any, out);
     if (rc != 0)
         mdp_trajectories_free(out);
     return rc;
