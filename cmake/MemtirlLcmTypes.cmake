@@ -37,16 +37,20 @@ function(memtirl_add_lcmtypes name)
     DEPENDS ${lcm_files} ${PROJECT_SOURCE_DIR}/cmake/run_lcm_gen.cmake
     COMMENT "lcm-gen: ${name} (C, C++, Java)"
     VERBATIM)
+  # Every consumer depends on this one target, so that with Makefile
+  # generators the generation rule (which every target listing the outputs
+  # would otherwise run on its own) runs once, before any of them.
+  add_custom_target(${name}_gen DEPENDS ${expected})
 
   add_library(${name}_c STATIC ${c_sources})
+  add_dependencies(${name}_c ${name}_gen)
   target_include_directories(${name}_c PUBLIC ${out}/c)
   target_link_libraries(${name}_c PUBLIC PkgConfig::LCM)
   # Generated code is not ours to fix.
   target_compile_options(${name}_c PRIVATE -Wno-unused-parameter -Wno-sign-compare)
 
-  add_custom_target(${name}_cpp_gen DEPENDS ${cpp_headers})
   add_library(${name}_cpp INTERFACE)
-  add_dependencies(${name}_cpp ${name}_cpp_gen)
+  add_dependencies(${name}_cpp ${name}_gen)
   target_include_directories(${name}_cpp INTERFACE ${out}/cpp)
   target_link_libraries(${name}_cpp INTERFACE PkgConfig::LCM)
 
@@ -61,5 +65,6 @@ function(memtirl_add_lcmtypes name)
     COMMENT "javac: ${name}.jar for lcm-spy"
     VERBATIM)
   add_custom_target(${name}_jar ALL DEPENDS ${jar})
+  add_dependencies(${name}_jar ${name}_gen)
   set(LCM_TYPES_JAR_${name} ${jar} CACHE INTERNAL "")
 endfunction()
