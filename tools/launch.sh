@@ -12,7 +12,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 method=memtirl
 episodes=64
-seeds=1
+seeds=5
 speed=0
 keep=0
 build="$here/build"
@@ -33,7 +33,9 @@ options:
                     demonstrations: memtirl (default), emmlirl, dpmbirl, maxent
   --episodes N      expert demonstrations to record (default $episodes)
   --seeds K         evaluation seeds: each behaviour runs on K seeded sets of
-                    batches and the table averages them (default $seeds)
+                    batches and the table averages them (default $seeds, as the
+                    paper averaged 5 trials; one seed of 24 onions moves a
+                    behaviour's recall by 8 points per onion)
   --batches B       batches of 8 onions per behaviour and seed (default $eval_batches)
   --speed S         simulator speed: 0 = as fast as possible (default), 1 = real time
   --experts FILE    expert behaviours (default config/experts.ini)
