@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# A long learning run (12000 demonstrations, several seconds) must not starve the LCM
-# loop: LEARNER_STATUS keeps arriving, no gap above 1.5 s, state learning.
+# A long learning run must not starve the LCM loop: LEARNER_STATUS keeps
+# arriving, no gap above 1.5 s, state learning. The run is DPM-BIRL with far
+# more sweeps than needed on 12000 demonstrations, so that it lasts well past
+# the measuring window on any machine (ME-MTIRL on the same data took only 3 s
+# on an idle machine); the cancelling request below then ends it.
 source "$(dirname "$0")/common.sh"
 
 start_daemon daemon --status-hz 1 --progress-hz 0
 "$TOOL" publish --url "$URL" --n 12000 --rate 10000 --experts "$EXPERTS" --seed 3
 "$TOOL" wait-status --url "$URL" --held 12000 --timeout 20 || fail "not all 12000 demonstrations held"
-"$BIN/memtirl" learn --method memtirl --seed 2 --lcm-url "$URL" 2>/dev/null
+"$BIN/memtirl" learn --method dpmbirl --max-iterations 100000 --seed 2 --lcm-url "$URL" 2>/dev/null
 "$TOOL" wait-status --url "$URL" --state learning --timeout 10 >/dev/null || fail "learning did not start"
 "$TOOL" status-rate --url "$URL" --duration 6 --max-gap 1.5 --learning --min-learning 4 || fail "status did not arrive at 1 Hz while learning"
 # While learning, a request with CANCEL_RUNNING takes over: the running one ends CANCELLED.

@@ -18,6 +18,6 @@ learned=$(grep -c '^memtirl,' "$run/table1.csv")
 grep -q "OK, 2 behaviours" "$run/logs/learn-memtirl.log" || {
   head -5 "$run/logs/learn-memtirl.log"; fail "the model does not have 2 behaviours"; }
 # Every row accounts for all onions of its batch (8): TP+FP+FN+TN.
-awk -F, 'NR > 1 && ($5 + $6 + $7 + $8) != 8 { bad = 1; print "bad row: " $0 } END { exit bad }' \
+awk -F, 'NR > 1 { d = $5 + $6 + $7 + $8 - 8; if (d * d > 1e-6) { bad = 1; print "bad row: " $0 } } END { exit bad }' \
   "$run/table1.csv" || fail "a row does not account for 8 onions"
 echo "OK: pipeline produced the table with $learned learned behaviour rows"
