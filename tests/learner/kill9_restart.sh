@@ -15,12 +15,13 @@ start_daemon daemon1
 "$TOOL" watch-status --url "$URL" --out "$WORK/counts" --duration 60 &
 WATCH=$!
 BG_PIDS+=($WATCH)
-"$BIN/memtirl" learn --method memtirl --seed 3 --lcm-url "$URL" 2>/dev/null
+# DPM-BIRL with far more sweeps than needed: still learning at the kill on any machine.
+"$BIN/memtirl" learn --method dpmbirl --max-iterations 100000 --seed 3 --lcm-url "$URL" 2>/dev/null
 "$TOOL" wait-status --url "$URL" --state learning --timeout 10 >/dev/null || fail "learning did not start"
 "$TOOL" publish --url "$URL" --n 3000 --first-id 100001 --rate 3000 --experts "$EXPERTS" --seed 13 >/dev/null &
 PUB=$!
 BG_PIDS+=($PUB)
-"$TOOL" wait-status --url "$URL" --state learning --timeout 10 >/dev/null
+"$TOOL" wait-status --url "$URL" --state learning --timeout 10 >/dev/null || fail "not learning at the kill"
 kill -9 "$DAEMON_PID"
 wait "$DAEMON_PID" 2>/dev/null || true
 DAEMON_PID=""
