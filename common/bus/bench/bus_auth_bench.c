@@ -40,9 +40,10 @@ int main(void)
         return 1;
     }
     /* 100 B and 10 kB, plus the sizes of the messages sent at rate in a run
-     * (docs/security.md): a 1 kB message, world_state_t 2,276 B,
-     * demonstration_t 3,046 B, learner_status_t 8,417 B. */
-    const size_t sizes[] = {100, 1024, 2276, 3046, 8417, 10240};
+     * (docs/security.md): a 50-step demonstration_t (204 B), a 1 kB message,
+     * world_state_t 2,276 B, the largest demonstration_t (1,000 steps,
+     * 3,054 B), learner_status_t 8,417 B. */
+    const size_t sizes[] = {100, 204, 1024, 2276, 3054, 8417, 10240};
     for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; ++si) {
         size_t n = sizes[si], stride = n + MEMTIRL_BUS_TRAILER_BYTES;
         uint8_t *msgs = malloc(stride * BATCH);

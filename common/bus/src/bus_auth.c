@@ -1,11 +1,21 @@
 /* HMAC-SHA256 trailers for LCM messages (see memtirl/bus_auth.h).
  *
- * The MAC comes from OpenSSL's EVP_MAC interface. The key is set once; each
- * message re-initialises the context with a NULL key, which in OpenSSL 3
- * restores the pre-computed inner and outer pad states instead of hashing
- * the key again: the per-message cost is two SHA-256 passes over the data
- * and no allocation. */
+ * HMAC (RFC 2104) is built here on OpenSSL's SHA-256 block functions: the
+ * key is absorbed once into an inner state (key XOR ipad, then the constant
+ * domain tag and version) and an outer state (key XOR opad); each message
+ * copies the two states by value and hashes only its own bytes. OpenSSL's
+ * EVP_MAC does the same pad pre-computation, but each message then costs two
+ * provider context duplications (a malloc and free each) and the EVP
+ * dispatch: about 160 ns per message here, 40% of the cost of a 100-byte
+ * message (docs/security.md, "Measured cost"). The SHA-256 itself is
+ * OpenSSL's (SHA extensions when the CPU has them). The low-level SHA256_*
+ * calls are deprecated in OpenSSL 3 in favour of EVP, which has no way to
+ * copy a digest state without allocating; they are still built and tested
+ * in every 3.x. A unit test compares every MAC with OpenSSL's one-shot
+ * HMAC(). */
 #define _POSIX_C_SOURCE 200809L
+/* SHA256_Init/Update/Final: see the comment above. */
+#define OPENSSL_SUPPRESS_DEPRECATED
 #include "memtirl/bus_auth.h"
 #include "memtirl/bus_lcm.h"
 
@@ -23,10 +33,12 @@
 #include <unistd.h>
 
 #include <lcm/lcm.h>
-#include <openssl/core_names.h>
 #include <openssl/crypto.h>
-#include <openssl/evp.h>
-#include <openssl/params.h>
+#include <openssl/sha.h>
+
+#if defined(OPENSSL_NO_DEPRECATED_3_0)
+#error "memtirl_bus needs OpenSSL's SHA256_Init/Update/Final (built without deprecated APIs)"
+#endif
 
 /* LCM 1.3.1 limits channel names to 63 characters. */
 #define CHANNEL_MAX 63
@@ -73,12 +85,14 @@ struct memtirl_bus_auth {
     uint64_t sender;
     int64_t max_age_us;
 
+    /* Pre-keyed HMAC states, read-only after creation (shared by both sides). */
+    SHA256_CTX mac_inner; /* after key ^ ipad, domain tag and version */
+    SHA256_CTX mac_outer; /* after key ^ opad */
+
     pthread_mutex_t sign_lock;
-    EVP_MAC_CTX *sign_ctx;
     uint64_t last_seq;
 
     pthread_mutex_t verify_lock;
-    EVP_MAC_CTX *verify_ctx;
     memtirl_auth_counters_t counters;
     replay_table_t table; /* for direct memtirl_bus_auth_verify calls */
 };
@@ -238,23 +252,24 @@ int memtirl_bus_key_generate(const char *path, char *err, size_t errlen)
     return 0;
 }
 
-static EVP_MAC_CTX *mac_new(const uint8_t *key)
+/* The pre-keyed states; the key is 32 bytes, shorter than SHA-256's 64-byte
+ * block, so it is zero-padded, not hashed (RFC 2104). */
+static int mac_key(memtirl_bus_auth_t *a, const uint8_t *key)
 {
-    EVP_MAC *mac = EVP_MAC_fetch(NULL, "HMAC", NULL);
-    if (!mac)
-        return NULL;
-    EVP_MAC_CTX *ctx = EVP_MAC_CTX_new(mac);
-    EVP_MAC_free(mac); /* the context keeps its own reference */
-    if (!ctx)
-        return NULL;
-    char digest[] = "SHA256";
-    OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0),
-                           OSSL_PARAM_construct_end()};
-    if (!EVP_MAC_init(ctx, key, MEMTIRL_BUS_KEY_BYTES, params)) {
-        EVP_MAC_CTX_free(ctx);
-        return NULL;
-    }
-    return ctx;
+    uint8_t pad[64];
+    const uint8_t version = MEMTIRL_BUS_AUTH_VERSION;
+    memset(pad, 0x36, sizeof pad);
+    for (size_t i = 0; i < MEMTIRL_BUS_KEY_BYTES; ++i)
+        pad[i] ^= key[i];
+    int ok = SHA256_Init(&a->mac_inner) && SHA256_Update(&a->mac_inner, pad, sizeof pad) &&
+             SHA256_Update(&a->mac_inner, k_domain, sizeof k_domain - 1) &&
+             SHA256_Update(&a->mac_inner, &version, 1);
+    memset(pad, 0x5c, sizeof pad);
+    for (size_t i = 0; i < MEMTIRL_BUS_KEY_BYTES; ++i)
+        pad[i] ^= key[i];
+    ok = ok && SHA256_Init(&a->mac_outer) && SHA256_Update(&a->mac_outer, pad, sizeof pad);
+    OPENSSL_cleanse(pad, sizeof pad);
+    return ok ? 0 : -1;
 }
 
 static memtirl_bus_auth_t *auth_alloc(char *err, size_t errlen)
@@ -286,9 +301,7 @@ memtirl_bus_auth_t *memtirl_bus_auth_create(const uint8_t key[MEMTIRL_BUS_KEY_BY
         }
     }
     a->sender = sender_id;
-    a->sign_ctx = mac_new(key);
-    a->verify_ctx = mac_new(key);
-    if (!a->sign_ctx || !a->verify_ctx) {
+    if (mac_key(a, key) != 0) {
         snprintf(err, errlen, "OpenSSL could not set up HMAC-SHA256");
         memtirl_bus_auth_destroy(a);
         return NULL;
@@ -337,8 +350,6 @@ void memtirl_bus_auth_destroy(memtirl_bus_auth_t *a)
         free(a->subs);
         a->subs = n;
     }
-    EVP_MAC_CTX_free(a->sign_ctx);
-    EVP_MAC_CTX_free(a->verify_ctx);
     pthread_mutex_destroy(&a->sign_lock);
     pthread_mutex_destroy(&a->verify_lock);
     OPENSSL_cleanse(a, sizeof *a);
@@ -356,20 +367,25 @@ void memtirl_bus_auth_set_max_age(memtirl_bus_auth_t *a, int64_t max_age_us)
     pthread_mutex_unlock(&a->verify_lock);
 }
 
-/* mac = HMAC(key, domain || version || len(channel) || channel || sender || seq || payload) */
-static int compute_mac(EVP_MAC_CTX *ctx, const char *channel, size_t clen, const uint8_t *hdr16,
-                       const void *payload, size_t len, uint8_t out[MEMTIRL_BUS_MAC_BYTES])
+/* mac = HMAC(key, domain || version || len(channel) || channel || sender || seq || payload);
+ * domain and version are already in the inner state. Works on copies, so
+ * signing and verifying need no common lock. */
+static int compute_mac(const memtirl_bus_auth_t *a, const char *channel, size_t clen,
+                       const uint8_t *hdr16, const void *payload, size_t len,
+                       uint8_t out[MEMTIRL_BUS_MAC_BYTES])
 {
-    uint8_t pre[2] = {MEMTIRL_BUS_AUTH_VERSION, (uint8_t)clen};
-    size_t outl = 0;
-    if (!EVP_MAC_init(ctx, NULL, 0, NULL) ||
-        !EVP_MAC_update(ctx, (const uint8_t *)k_domain, sizeof k_domain - 1) ||
-        !EVP_MAC_update(ctx, pre, sizeof pre) ||
-        !EVP_MAC_update(ctx, (const uint8_t *)channel, clen) ||
-        !EVP_MAC_update(ctx, hdr16, 16) || (len && !EVP_MAC_update(ctx, payload, len)) ||
-        !EVP_MAC_final(ctx, out, &outl, MEMTIRL_BUS_MAC_BYTES) || outl != MEMTIRL_BUS_MAC_BYTES)
-        return -1;
-    return 0;
+    uint8_t clen8 = (uint8_t)clen;
+    uint8_t inner[SHA256_DIGEST_LENGTH];
+    SHA256_CTX c = a->mac_inner;
+    int ok = SHA256_Update(&c, &clen8, 1) && SHA256_Update(&c, channel, clen) &&
+             SHA256_Update(&c, hdr16, 16) && (len == 0 || SHA256_Update(&c, payload, len)) &&
+             SHA256_Final(inner, &c);
+    c = a->mac_outer;
+    ok = ok && SHA256_Update(&c, inner, sizeof inner) && SHA256_Final(out, &c);
+    /* Nothing secret is left on the stack: c was overwritten by the outer
+     * state and then finalised into the MAC, and inner is one message's inner
+     * hash, which gives nothing about the key. */
+    return ok ? 0 : -1;
 }
 
 int memtirl_bus_auth_sign(memtirl_bus_auth_t *a, const char *channel, const void *payload,
@@ -387,11 +403,28 @@ int memtirl_bus_auth_sign(memtirl_bus_auth_t *a, const char *channel, const void
     a->last_seq = seq;
     put_u64(trailer, a->sender);
     put_u64(trailer + 8, seq);
-    int rc = compute_mac(a->sign_ctx, channel, clen, trailer, payload, len, trailer + 16);
+    int rc = compute_mac(a, channel, clen, trailer, payload, len, trailer + 16);
     pthread_mutex_unlock(&a->sign_lock);
     memcpy(trailer + 16 + MEMTIRL_BUS_MAC_BYTES, k_magic, sizeof k_magic);
     trailer[MEMTIRL_BUS_TRAILER_BYTES - 1] = MEMTIRL_BUS_AUTH_VERSION;
     return rc;
+}
+
+int memtirl_bus_auth_publish_buf(memtirl_bus_auth_t *a, void *lcm, const char *channel,
+                                 uint8_t *buf, size_t len, size_t cap)
+{
+    if (!buf && len)
+        return -1;
+    if (!a || !a->enabled) {
+        if (len > UINT32_MAX)
+            return -1;
+        return lcm_publish((lcm_t *)lcm, channel, buf, (unsigned)len);
+    }
+    if (len > UINT32_MAX - MEMTIRL_BUS_TRAILER_BYTES || cap < len + MEMTIRL_BUS_TRAILER_BYTES)
+        return -1;
+    if (memtirl_bus_auth_sign(a, channel, buf, len, buf + len) != 0)
+        return -1;
+    return lcm_publish((lcm_t *)lcm, channel, buf, (unsigned)(len + MEMTIRL_BUS_TRAILER_BYTES));
 }
 
 int memtirl_bus_auth_publish(memtirl_bus_auth_t *a, void *lcm, const char *channel,
@@ -415,9 +448,7 @@ int memtirl_bus_auth_publish(memtirl_bus_auth_t *a, void *lcm, const char *chann
     }
     if (len)
         memcpy(buf, payload, len);
-    int rc = -1;
-    if (memtirl_bus_auth_sign(a, channel, payload, len, buf + len) == 0)
-        rc = lcm_publish((lcm_t *)lcm, channel, buf, (unsigned)total);
+    int rc = memtirl_bus_auth_publish_buf(a, lcm, channel, buf, len, total);
     if (buf != small)
         free(buf);
     return rc;
@@ -570,7 +601,7 @@ static memtirl_auth_result_t verify_impl(memtirl_bus_auth_t *a, replay_table_t *
     size_t plen = len - MEMTIRL_BUS_TRAILER_BYTES;
     const uint8_t *t = p + plen;
     uint8_t mac[MEMTIRL_BUS_MAC_BYTES];
-    if (clen > CHANNEL_MAX || compute_mac(a->verify_ctx, channel, clen, t, p, plen, mac) != 0 ||
+    if (clen > CHANNEL_MAX || compute_mac(a, channel, clen, t, p, plen, mac) != 0 ||
         CRYPTO_memcmp(mac, t + 16, MEMTIRL_BUS_MAC_BYTES) != 0) {
         r = count(a, MEMTIRL_AUTH_BAD_MAC);
         goto out;

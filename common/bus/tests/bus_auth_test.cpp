@@ -150,6 +150,40 @@ TEST(BusAuth, SignerMatchesIndependentHmac)
     EXPECT_EQ(m, sign_seq(key, 77, seq, "LEARNED_MODEL", p));
 }
 
+// The HMAC is assembled from pre-keyed SHA-256 states: check it against the
+// one-shot HMAC() where SHA-256's padding changes (message lengths around
+// multiples of 64 bytes, with 55 and 56 the last ones that fit one block),
+// for channel names of every length, and for large payloads.
+TEST(BusAuth, SignerMatchesIndependentHmacAtBlockBoundaries)
+{
+    const auto key = key_of(5);
+    Auth tx(make(5, 99));
+    const std::string chan(63, 'C');
+    int checked = 0;
+    for (size_t clen = 1; clen <= chan.size(); clen += 7) {
+        const std::string c = chan.substr(0, clen);
+        for (size_t n = 0; n < 300; ++n) {
+            auto p = payload(n);
+            auto m = sign(tx.a, c.c_str(), p);
+            uint64_t seq = 0;
+            for (int k = 0; k < 8; ++k)
+                seq = (seq << 8) | m[n + 8 + k];
+            ASSERT_EQ(m, sign_seq(key, 99, seq, c.c_str(), p)) << "channel " << clen << " payload " << n;
+            ++checked;
+        }
+    }
+    for (size_t n : {size_t(3054), size_t(8417), size_t(65536 + 13)}) {
+        auto p = payload(n);
+        auto m = sign(tx.a, "DEMONSTRATION", p);
+        uint64_t seq = 0;
+        for (int k = 0; k < 8; ++k)
+            seq = (seq << 8) | m[n + 8 + k];
+        ASSERT_EQ(m, sign_seq(key, 99, seq, "DEMONSTRATION", p)) << "payload " << n;
+        ++checked;
+    }
+    EXPECT_EQ(checked, 9 * 300 + 3);
+}
+
 TEST(BusAuth, WrongKeyAndUnsignedRefused)
 {
     Auth tx(make(7)), rx(make(8));

@@ -107,3 +107,26 @@ TEST(BusLcm, DisabledObjectPublishesBareEncodings)
     EXPECT_EQ(raw.raw[0].size(), sizeof payload);
     lcm_destroy(lcm);
 }
+
+TEST(BusLcm, PublishInPlaceSignsWithoutCopyingAndRefusesAShortBuffer)
+{
+    lcm_t *lcm = lcm_create("memq://");
+    ASSERT_NE(lcm, nullptr);
+    auto rx = make(4), tx = make(4);
+    Seen raw;
+    ASSERT_NE(memtirl_bus_subscribe(rx.get(), lcm, "X", on_raw, &raw), nullptr);
+    std::vector<uint8_t> buf(300 + MEMTIRL_BUS_TRAILER_BYTES);
+    for (size_t i = 0; i < 300; ++i)
+        buf[i] = static_cast<uint8_t>(i * 5 + 1);
+    const std::vector<uint8_t> want(buf.begin(), buf.begin() + 300);
+    // One byte short of the trailer: refused, nothing sent.
+    EXPECT_EQ(memtirl_bus_auth_publish_buf(tx.get(), lcm, "X", buf.data(), 300, buf.size() - 1), -1);
+    ASSERT_EQ(memtirl_bus_auth_publish_buf(tx.get(), lcm, "X", buf.data(), 300, buf.size()), 0);
+    drain(lcm);
+    ASSERT_EQ(raw.raw.size(), 1u);
+    EXPECT_EQ(raw.raw[0], want);
+    auto n = memtirl_bus_auth_counters(rx.get());
+    EXPECT_EQ(n.accepted, 1);
+    EXPECT_EQ(n.bad_mac + n.unsigned_msgs + n.replayed, 0);
+    lcm_destroy(lcm);
+}

@@ -142,6 +142,17 @@ int memtirl_bus_auth_publish(memtirl_bus_auth_t *a, void *lcm, const char *chann
                              const void *payload, size_t len);
 
 /**
+ * As memtirl_bus_auth_publish for a payload already in a buffer with room
+ * for the trailer: buf[0..len) is the payload, cap its capacity (at least
+ * len + MEMTIRL_BUS_TRAILER_BYTES when signing); the trailer is written at
+ * buf + len, so the payload is not copied. The encoders of
+ * MEMTIRL_BUS_DEFINE_PUBLISH and memtirl::bus_publish use it.
+ * @return lcm_publish's result, or -1 (signing failed, buffer too small).
+ */
+int memtirl_bus_auth_publish_buf(memtirl_bus_auth_t *a, void *lcm, const char *channel,
+                                 uint8_t *buf, size_t len, size_t cap);
+
+/**
  * Verifies a received message and, on success, sets *payload_len to the
  * length of the LCM payload (the trailer stripped). Counts every call.
  * Order: trailer present (else UNSIGNED), version (else UNKNOWN_VERSION),

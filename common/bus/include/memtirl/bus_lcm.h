@@ -51,12 +51,13 @@ void memtirl_bus_auth_set_name(memtirl_bus_auth_t *a, const char *name);
         int n_ = type##_encoded_size(m_);                                                    \
         if (n_ < 0)                                                                          \
             return -1;                                                                       \
-        void *b_ = malloc((size_t)n_ + 1);                                                   \
+        size_t cap_ = (size_t)n_ + MEMTIRL_BUS_TRAILER_BYTES;                                \
+        uint8_t *b_ = (uint8_t *)malloc(cap_);                                               \
         if (!b_)                                                                             \
             return -1;                                                                       \
         int rc_ = -1;                                                                        \
         if (type##_encode(b_, 0, n_, m_) == n_)                                              \
-            rc_ = memtirl_bus_auth_publish(a_, l_, ch_, b_, (size_t)n_);                     \
+            rc_ = memtirl_bus_auth_publish_buf(a_, l_, ch_, b_, (size_t)n_, cap_);           \
         free(b_);                                                                            \
         return rc_;                                                                          \
     }

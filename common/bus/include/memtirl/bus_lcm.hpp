@@ -24,10 +24,11 @@ int bus_publish(memtirl_bus_auth_t *a, lcm::LCM &lcm, const std::string &channel
 {
     const int n = msg.getEncodedSize();
     if (n < 0) return -1;
-    std::vector<uint8_t> buf(static_cast<size_t>(n));
+    // Room for the trailer, so that signing does not copy the payload.
+    std::vector<uint8_t> buf(static_cast<size_t>(n) + MEMTIRL_BUS_TRAILER_BYTES);
     if (msg.encode(buf.data(), 0, n) != n) return -1;
-    return memtirl_bus_auth_publish(a, lcm.getUnderlyingLCM(), channel.c_str(), buf.data(),
-                                    buf.size());
+    return memtirl_bus_auth_publish_buf(a, lcm.getUnderlyingLCM(), channel.c_str(), buf.data(),
+                                        static_cast<size_t>(n), buf.size());
 }
 
 /** Publishes an already encoded payload with a trailer. */
