@@ -38,6 +38,8 @@ endmacro()
 memtirl_require_package(Eigen3 libeigen3-dev NO_MODULE)
 memtirl_require_package(octomap liboctomap-dev)
 memtirl_require_package(Threads libc6-dev)
+# crc32() for the learner's store records (learner/daemon/src/store.cpp).
+memtirl_require_package(ZLIB zlib1g-dev)
 if(MEMTIRL_BUILD_TESTS)
   memtirl_require_package(GTest libgtest-dev)
 endif()

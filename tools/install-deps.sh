@@ -11,7 +11,7 @@ PACKAGES=(
   libgtest-dev libbenchmark-dev
   default-jdk-headless libjchart2d-java
   xvfb octovis gnuplot-nox
-  libssl-dev
+  libssl-dev zlib1g-dev
   procps psmisc python3
   clang-14 libclang-rt-14-dev
 )

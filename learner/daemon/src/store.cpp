@@ -12,6 +12,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include "memtirl/daemon/validate.hpp"
 #include "memtirl/learned_model_t.hpp"
@@ -20,19 +21,6 @@
 namespace memtirl::daemon {
 
 namespace {
-
-struct CrcTable {
-    uint32_t t[256];
-    CrcTable()
-    {
-        for (uint32_t i = 0; i < 256; ++i) {
-            uint32_t c = i;
-            for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-            t[i] = c;
-        }
-    }
-};
-const CrcTable kCrc;
 
 void put32(uint8_t *p, uint32_t v)
 {
@@ -131,12 +119,13 @@ bool copy_range(int fd, uint64_t from, uint64_t to, const std::string &dest)
 
 } // namespace
 
+// zlib's CRC-32 is the one the store always used (the same polynomial,
+// reflection and final XOR; store_test.cpp checks it against the old code and
+// an old store), computed several bytes at a time instead of one.
 uint32_t crc32(uint32_t crc, const void *data, size_t n)
 {
-    const auto *p = static_cast<const uint8_t *>(data);
-    uint32_t c = crc ^ 0xFFFFFFFFu;
-    for (size_t i = 0; i < n; ++i) c = kCrc.t[(c ^ p[i]) & 0xFFu] ^ (c >> 8);
-    return c ^ 0xFFFFFFFFu;
+    if (n == 0) return crc; // zlib wants a non-null pointer only when there are bytes
+    return uint32_t(::crc32_z(crc, static_cast<const Bytef *>(data), z_size_t(n)));
 }
 
 RecordLog::~RecordLog() { close(); }

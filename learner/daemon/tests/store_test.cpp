@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <csignal>
 #include <cstring>
+#include <random>
 
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -71,6 +72,95 @@ TEST(Crc32, KnownValue)
     // The standard check value of CRC-32/ISO-HDLC.
     EXPECT_EQ(crc32(0, "123456789", 9), 0xCBF43926u);
     EXPECT_EQ(crc32(crc32(0, "1234", 4), "56789", 5), 0xCBF43926u);
+    EXPECT_EQ(crc32(0, "", 0), 0u);
+}
+
+namespace {
+// The store's own table-driven CRC-32 from before it used zlib's (commit
+// a11c1ce): every store written since the store's first version carries it.
+uint32_t crc32_before_zlib(uint32_t crc, const uint8_t *p, size_t n)
+{
+    uint32_t t[256];
+    for (uint32_t i = 0; i < 256; ++i) {
+        uint32_t c = i;
+        for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        t[i] = c;
+    }
+    uint32_t c = crc ^ 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; ++i) c = t[(c ^ p[i]) & 0xFFu] ^ (c >> 8);
+    return c ^ 0xFFFFFFFFu;
+}
+} // namespace
+
+TEST(Crc32, SameAsTheStoresOwnCrcOnRandomDataAndSplits)
+{
+    std::mt19937_64 rng(13);
+    std::vector<uint8_t> buf(70000);
+    for (auto &b : buf) b = uint8_t(rng());
+    for (size_t n : {size_t(1), size_t(3), size_t(15), size_t(16), size_t(17), size_t(63), size_t(64),
+                     size_t(65), size_t(204), size_t(1000), size_t(3054), size_t(65537), buf.size()}) {
+        const uint32_t want = crc32_before_zlib(0, buf.data(), n);
+        ASSERT_EQ(crc32(0, buf.data(), n), want) << n << " bytes";
+        // Continued over two pieces, as record_crc does (header, then payload).
+        const size_t cut = size_t(rng() % (n + 1));
+        ASSERT_EQ(crc32(crc32(0, buf.data(), cut), buf.data() + cut, n - cut), want) << n << " cut " << cut;
+        // And from a non-zero start value.
+        ASSERT_EQ(crc32(0x12345678u, buf.data(), n), crc32_before_zlib(0x12345678u, buf.data(), n));
+    }
+}
+
+// A store written by memtirl-learner built from commit a11c1ce (before zlib):
+// 12 demonstrations (ids 500..511, sender 3) and two MaxEnt models,
+// learner/daemon/tests/data/store-before-zlib. It must load as written: no
+// CRC mismatch, no damage, nothing cut, and the model ids carry on.
+TEST(Store, AStoreWrittenBeforeZlibLoadsUnchanged)
+{
+    const std::string src = MEMTIRL_DAEMON_TEST_DATA "/store-before-zlib";
+    TempDir dir;
+    for (const char *f : {"store.log", "model-id"}) {
+        auto bytes = read_file(src + "/" + f);
+        ASSERT_FALSE(bytes.empty()) << src << "/" << f;
+        write_file(dir.path + "/" + f, bytes);
+    }
+    const auto before = read_file(dir.path + "/store.log");
+    // Every record's CRC, recomputed over the old bytes.
+    size_t records = 0;
+    for (size_t at = sizeof kStoreMagic; at < before.size(); ++records) {
+        ASSERT_LE(at + kRecordHeaderBytes, before.size());
+        const uint8_t *h = before.data() + at;
+        const uint32_t len = uint32_t(h[8]) | uint32_t(h[9]) << 8 | uint32_t(h[10]) << 16 | uint32_t(h[11]) << 24;
+        const uint32_t stored = uint32_t(h[12]) | uint32_t(h[13]) << 8 | uint32_t(h[14]) << 16 | uint32_t(h[15]) << 24;
+        ASSERT_LE(at + kRecordHeaderBytes + len, before.size());
+        EXPECT_EQ(crc32(crc32(0, h + 4, 8), h + kRecordHeaderBytes, len), stored) << "record at " << at;
+        at += kRecordHeaderBytes + len;
+    }
+    EXPECT_EQ(records, 14u);
+    DemoStore s;
+    DemoStore::OpenReport rep;
+    ASSERT_TRUE(s.open(dir.path, 100, &rep).is_ok());
+    EXPECT_FALSE(rep.log.truncated);
+    EXPECT_TRUE(rep.log.damaged.empty());
+    EXPECT_EQ(rep.log.records, 14u);
+    EXPECT_FALSE(rep.id_mark_damaged);
+    EXPECT_FALSE(s.degraded());
+    EXPECT_EQ(rep.demos, 12u);
+    EXPECT_EQ(rep.models, 2u);
+    ASSERT_EQ(s.demos().size(), 12u);
+    for (size_t i = 0; i < 12; ++i) {
+        EXPECT_EQ(s.demos()[i].id, int64_t(500 + i));
+        EXPECT_EQ(s.demos()[i].sender, 3);
+        EXPECT_EQ(s.demos()[i].actions.size(), 50u);
+    }
+    memtirl::learned_model_t last;
+    ASSERT_GT(last.decode(s.last_model().data(), 0, int(s.last_model().size())), 0);
+    EXPECT_EQ(last.model_id, 2);
+    EXPECT_EQ(s.last_model_id(), rep.id_from_mark);
+    EXPECT_GE(rep.id_from_mark, 2);
+    // Nothing was rewritten, and a new id follows the old ones.
+    EXPECT_EQ(read_file(dir.path + "/store.log"), before);
+    auto next = s.reserve_model_id();
+    ASSERT_TRUE(next.has_value());
+    EXPECT_EQ(*next, rep.id_from_mark + 1);
 }
 
 TEST(Store, AppendCommitAndReload)
