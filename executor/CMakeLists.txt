@@ -2,7 +2,8 @@
 # outcomes; no LCM traffic) and the daemon that drives the simulated arm.
 add_library(memtirl_executor STATIC src/executor.c src/wire.c)
 target_include_directories(memtirl_executor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(memtirl_executor PUBLIC memtirl_domain memtirl_lcmtypes_c memtirl_lcmtypes_wire m)
+target_link_libraries(memtirl_executor PUBLIC memtirl_domain memtirl_lcmtypes_c memtirl_lcmtypes_wire m
+                                       PRIVATE memtirl_msgfile)
 
 add_executable(memtirl-executor src/main.c)
 target_link_libraries(memtirl-executor PRIVATE memtirl_proc memtirl_executor memtirl_bus)

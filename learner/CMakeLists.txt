@@ -28,7 +28,7 @@ add_library(memtirl_learner STATIC ${MEMTIRL_LEARNER_SOURCES} ${MEMTIRL_LEARNER_
 target_include_directories(memtirl_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(memtirl_learner PUBLIC memtirl_domain memtirl_lcmtypes_cpp Eigen3::Eigen
-                                      PRIVATE memtirl_suitesparse memtirl_lcmtypes_wire)
+                                      PRIVATE memtirl_suitesparse memtirl_lcmtypes_wire memtirl_msgfile)
 if(MEMTIRL_LEARNER_BASELINE_SOURCES)
   target_compile_definitions(memtirl_learner PRIVATE MEMTIRL_HAVE_BASELINES=1)
 else()

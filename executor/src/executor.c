@@ -1,8 +1,8 @@
 /* World-to-MDP mapping, targets, policy models, demonstrations and sorting
  * outcomes of memtirl-executor. Pure functions over caller-owned buffers. */
 #include "memtirl/executor.h"
+#include "memtirl/msg_file.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -293,29 +293,14 @@ int ex_model_from_bytes(const void *buf, size_t len, ex_model_t *out, char *err,
 
 int ex_model_load_file(const char *path, ex_model_t *out, char *err, size_t errlen)
 {
-    enum { MAX_FILE = 4 << 20 };
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return fail(err, errlen, "%s: %s", path, strerror(errno));
-    unsigned char *buf = malloc(MAX_FILE + 1);
-    if (!buf) {
-        fclose(f);
-        return fail(err, errlen, "%s: out of memory", path);
-    }
-    size_t n = fread(buf, 1, MAX_FILE + 1, f);
-    int read_error = ferror(f);
-    fclose(f);
-    int rc;
-    if (read_error)
-        rc = fail(err, errlen, "%s: read error", path);
-    else if (n > MAX_FILE)
-        rc = fail(err, errlen, "%s: larger than %d bytes", path, MAX_FILE);
-    else {
-        char why[200];
-        rc = ex_model_from_bytes(buf, n, out, why, sizeof why);
-        if (rc != 0)
-            fail(err, errlen, "%s: %s", path, why);
-    }
+    uint8_t *buf = NULL;
+    size_t n = 0;
+    if (memtirl_model_file_read(path, &buf, &n, NULL, err, errlen) != MEMTIRL_MSG_FILE_OK)
+        return -1;
+    char why[300];
+    int rc = ex_model_from_bytes(buf, n, out, why, sizeof why);
+    if (rc != 0)
+        fail(err, errlen, "%s: %s", path, why);
     free(buf);
     return rc;
 }

@@ -5,14 +5,14 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
 #include "memtirl/learner/solvers.hpp"
 
 extern "C" {
 #include "memtirl/behaviours.h"
+#include "memtirl/msg_file.h"
 #include "memtirl/wire_check.h"
 }
 
@@ -222,18 +222,17 @@ Status write_model_file(const std::string &path, const memtirl::learned_model_t 
 
 Expected<memtirl::learned_model_t> read_model_file(const std::string &path)
 {
-    std::ifstream in(path, std::ios::binary);
-    if (!in)
-        return Status::error(ErrorCode::kIo, path + ": cannot open");
-    std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (buf.empty() || buf.size() > (64u << 20))
-        return Status::invalid(path + ": empty or too large to be a model file");
-    // The generated wire check first: LCM's C++ decoder trusts the string
-    // and array lengths it reads.
-    memtirl_wire_error_t err;
-    if (memtirl_wire_check_learned_model_t(reinterpret_cast<const uint8_t *>(buf.data()), buf.size(), &err) !=
-        MEMTIRL_WIRE_OK)
-        return Status::invalid(path + ": not an LCM-encoded learned_model_t (" + err.message + ")");
+    // The shared reader: one size limit for every model file, and the
+    // generated wire check (LCM's C++ decoder trusts the string and array
+    // lengths it reads).
+    uint8_t *raw = nullptr;
+    size_t len = 0;
+    char why[600];
+    const memtirl_msg_file_result_t r = memtirl_model_file_read(path.c_str(), &raw, &len, nullptr, why, sizeof why);
+    if (r == MEMTIRL_MSG_FILE_UNREADABLE) return Status::error(ErrorCode::kIo, why);
+    if (r != MEMTIRL_MSG_FILE_OK) return Status::invalid(why);
+    std::vector<uint8_t> buf(raw, raw + len);
+    std::free(raw);
     memtirl::learned_model_t m;
     if (m.decode(buf.data(), 0, static_cast<int>(buf.size())) != static_cast<int>(buf.size()))
         return Status::invalid(path + ": not an LCM-encoded learned_model_t");

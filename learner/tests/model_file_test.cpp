@@ -6,6 +6,7 @@
 #include <iterator>
 
 #include "memtirl/learner/model_file.hpp"
+#include "memtirl/msg_file.h"
 #include "memtirl/learner/tabular_mdp.hpp"
 #include "test_util.hpp"
 
@@ -67,6 +68,16 @@ TEST(ModelFile, RejectsGarbageAndBadModels)
     EXPECT_NE(r.error().find("learned_model_t"), std::string::npos) << r.error();
     std::remove(path.c_str());
     EXPECT_EQ(read_model_file(path + ".missing").status().code(), ErrorCode::kIo);
+    // One byte past the one model-file limit (memtirl/msg_file.h), refused by size.
+    {
+        std::ofstream out(path, std::ios::binary | std::ios::trunc);
+        out << std::string(MEMTIRL_MODEL_FILE_MAX_BYTES + 1, '\0');
+    }
+    r = read_model_file(path);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.status().code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(r.error().find("387934 bytes"), std::string::npos) << r.error();
+    std::remove(path.c_str());
 
     memtirl::learned_model_t bad{};
     bad.num_behaviours = 1; // but no behaviour in the vector

@@ -13,6 +13,7 @@
 #include "memtirl/proc.h"
 
 #include "memtirl/bus_lcm.h"
+#include "memtirl/msg_file.h"
 #include "memtirl_learned_model_t.h"
 #include "memtirl_sort_outcome_t.h"
 #include "memtirl/wire_check.h"
@@ -80,38 +81,30 @@ static void on_outcome(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     memtirl_sort_outcome_t_decode_cleanup(&m);
 }
 
-/* Reads an LCM-encoded learned_model_t file. Returns 0, MT_EXIT_NOINPUT
- * (cannot be opened) or MT_EXIT_DATAERR (not a model). */
+/* Reads an LCM-encoded learned_model_t file (the shared reader: one size
+ * limit, wire-checked). Returns 0, MT_EXIT_NOINPUT (cannot be opened) or
+ * MT_EXIT_DATAERR (not a model). */
 static int read_model(const char *path, memtirl_learned_model_t *m)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        fprintf(stderr, PROG ": cannot read %s: %s\n", path, strerror(errno));
-        return MT_EXIT_NOINPUT;
-    }
-    static unsigned char buf[8 << 20];
-    size_t n = fread(buf, 1, sizeof buf, f);
-    int too_big = !feof(f);
-    fclose(f);
-    if (too_big || n == 0) {
-        fprintf(stderr, PROG ": %s is not an LCM-encoded learned_model_t%s\n", path,
-                too_big ? " (over 8 MB)" : "");
-        return MT_EXIT_DATAERR;
-    }
+    uint8_t *buf = NULL;
+    size_t n = 0;
     memtirl_wire_error_t err;
-    if (memtirl_wire_check_learned_model_t(buf, n, &err) != MEMTIRL_WIRE_OK) {
-        fprintf(stderr, PROG ": %s: %s\n", path, err.message);
-        return MT_EXIT_DATAERR;
+    char why[600];
+    memtirl_msg_file_result_t r = memtirl_model_file_read(path, &buf, &n, &err, why, sizeof why);
+    if (r != MEMTIRL_MSG_FILE_OK) {
+        fprintf(stderr, PROG ": %s\n", why);
+        return memtirl_msg_file_exit_code(r);
     }
+    int rc = 0;
     if (err.empty_byte_array) { /* LCM's C decoder would memcpy(NULL, p, 0) */
         fprintf(stderr, PROG ": %s: %s is empty\n", path, err.empty_byte_array);
-        return MT_EXIT_DATAERR;
-    }
-    if (memtirl_learned_model_t_decode(buf, 0, (int)n, m) < 0) {
+        rc = MT_EXIT_DATAERR;
+    } else if (memtirl_learned_model_t_decode(buf, 0, (int)n, m) < 0) {
         fprintf(stderr, PROG ": %s is not an LCM-encoded learned_model_t\n", path);
-        return MT_EXIT_DATAERR;
+        rc = MT_EXIT_DATAERR;
     }
-    return 0;
+    free(buf);
+    return rc;
 }
 
 /* Sets *count to the number of behaviours in a model file (the executor

@@ -205,7 +205,9 @@ int ex_arm_result_check_encoding(const void *buf, size_t len, char *err, size_t 
  */
 int ex_model_from_bytes(const void *buf, size_t len, ex_model_t *out, char *err, size_t errlen);
 
-/** Reads a policy file (at most 4 MiB) through ex_model_from_bytes(). */
+/** Reads a model file with the shared reader (memtirl/msg_file.h: at most
+ *  MEMTIRL_MODEL_FILE_MAX_BYTES, wire-checked), then ex_model_from_bytes().
+ *  Returns 0 or -1; @p err names the file and what was wrong. */
 int ex_model_load_file(const char *path, ex_model_t *out, char *err, size_t errlen);
 
 /**

@@ -63,7 +63,9 @@ Status check_model_encoding(const void *buf, size_t len);
 /** Writes the LCM encoding of @p model to @p path (atomically: temp file + rename). */
 Status write_model_file(const std::string &path, const memtirl::learned_model_t &model);
 
-/** Reads, decodes and validates a model file. */
+/** Reads (memtirl/msg_file.h: at most MEMTIRL_MODEL_FILE_MAX_BYTES,
+ *  wire-checked), decodes and validates a model file. kIo when it cannot be
+ *  read, kInvalid otherwise; the message names the file and what was wrong. */
 Expected<memtirl::learned_model_t> read_model_file(const std::string &path);
 
 } // namespace memtirl::learner
