@@ -21,8 +21,10 @@ mount -t tmpfs -o size=2m tmpfs "$DISK" || fail "cannot mount a tmpfs"
 trap 'rc=$?; set +e; umount -l "$DISK" 2>/dev/null; (exit $rc); cleanup' EXIT
 STORE="$DISK/store"
 
-"$TOOL" watch-models --url "$URL" --out "$WORK/models" --duration $((60 + 10 * ${EPISODES:-3})) --ready-file "$WORK/models.ready" &
-BG_PIDS+=($!)
+# Until the end (cleanup stops it): on a loaded machine no fixed duration is safe.
+"$TOOL" watch-models --url "$URL" --out "$WORK/models" --duration 86400 --ready-file "$WORK/models.ready" &
+WATCH_MODELS=$!
+BG_PIDS+=($WATCH_MODELS)
 while [ ! -e "$WORK/models.ready" ]; do sleep 0.05; done
 learn() { "$BIN/memtirl" learn --method memtirl --max-iterations 5 --wait --timeout 60 --lcm-url "$URL" >"$WORK/learn.txt" 2>&1; }
 
@@ -91,7 +93,8 @@ learn || fail "learning after the restart failed"
 "$TOOL" wait-status --url "$URL" --timeout 5 --min-last-model $((last_id + 1)) >/dev/null || fail "model $((last_id + 1))"
 stop_daemon
 sleep 0.3
-"$TOOL" check-models --file "$WORK/models" --min-models $((2 + ${EPISODES:-3})) || fail "a model id named two models"
+kill -0 "$WATCH_MODELS" 2>/dev/null || fail "the model watcher stopped before the end"
+"$TOOL" check-models --file "$WORK/models" --min-models $((2 + ${EPISODES:-3})) || fail "check-models: a model id named two models, or fewer models were seen than published"
 # The retired ids (2, 4, ...: one per episode) were never published.
 for e in $(seq 1 "${EPISODES:-3}"); do
   if awk -v id=$((2 * e)) '$1 == id' "$WORK/models" | grep -q .; then fail "model $((2 * e)), never stored, was published"; fi

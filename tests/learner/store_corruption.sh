@@ -7,8 +7,10 @@
 # places (CORRUPT_SEED repeats them).
 source "$(dirname "$0")/common.sh"
 
-"$TOOL" watch-models --url "$URL" --out "$WORK/models" --duration $((120 + 8 * ${ROUNDS:-5})) --ready-file "$WORK/models.ready" &
-BG_PIDS+=($!)
+# Until the end (cleanup stops it): on a loaded machine no fixed duration is safe.
+"$TOOL" watch-models --url "$URL" --out "$WORK/models" --duration 86400 --ready-file "$WORK/models.ready" &
+WATCH_MODELS=$!
+BG_PIDS+=($WATCH_MODELS)
 while [ ! -e "$WORK/models.ready" ]; do sleep 0.05; done
 learn() { "$BIN/memtirl" learn --method memtirl --max-iterations 5 --wait --timeout 60 --lcm-url "$URL" >"$WORK/learn.txt" 2>&1; }
 
@@ -97,5 +99,6 @@ start_daemon daemon4
   || fail "state not ok after the damage files were removed, or demonstrations lost"
 stop_daemon
 sleep 0.3
-"$TOOL" check-models --file "$WORK/models" --min-models $((5 + ${ROUNDS:-5})) || fail "a model id named two models"
+kill -0 "$WATCH_MODELS" 2>/dev/null || fail "the model watcher stopped before the end"
+"$TOOL" check-models --file "$WORK/models" --min-models $((5 + ${ROUNDS:-5})) || fail "check-models: a model id named two models, or fewer models were seen than published"
 echo PASS
