@@ -6,8 +6,8 @@
  * copies the two states by value and hashes only its own bytes. OpenSSL's
  * EVP_MAC does the same pad pre-computation, but each message then costs two
  * provider context duplications (a malloc and free each) and the EVP
- * dispatch: about 160 ns per message here, 40% of the cost of a 100-byte
- * message (docs/security.md, "Measured cost"). The SHA-256 itself is
+ * dispatch: about 150 ns per message here, a third of the cost of a
+ * 100-byte message (docs/security.md, "Measured cost"). The SHA-256 itself is
  * OpenSSL's (SHA extensions when the CPU has them). The low-level SHA256_*
  * calls are deprecated in OpenSSL 3 in favour of EVP, which has no way to
  * copy a digest state without allocating; they are still built and tested
