@@ -7,7 +7,7 @@ target_link_libraries(memtirl_sim
   PUBLIC memtirl_lcmtypes_c memtirl_domain
   PRIVATE PkgConfig::ODE memtirl_octomap m)
 
-add_executable(memtirl-sim src/main.c)
+add_executable(memtirl-sim src/main.c src/clock.c)
 target_link_libraries(memtirl-sim PRIVATE memtirl_proc memtirl_sim memtirl_lcmtypes_wire memtirl_bus PkgConfig::LCM)
 
 # In-process calibration driver: scripts the two expert behaviours directly.

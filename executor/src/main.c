@@ -9,6 +9,13 @@
  * returns on the condition, the deadline, a signal, a simulator restart or a
  * silent simulator. Nothing waits without a deadline.
  *
+ * Against a simulator in lockstep (WORLD_STATE.lockstep) the world holds
+ * while the arm is idle: every wait that needs simulated time to pass without
+ * a command (for the next batch, for a newer world) first grants it with a
+ * SIM_CONTROL STEP, so what happens depends on the world alone, never on how
+ * fast this process runs. Its wall-clock timeouts then only detect a lost
+ * simulator.
+ *
  * Expert mode publishes one DEMONSTRATION (and its DEMONSTRATION_LABEL) per
  * episode; evaluate mode resets the simulator with a seed for each behaviour,
  * runs it for a number of batches and publishes SORT_OUTCOME. See --help and
@@ -100,6 +107,8 @@ typedef struct executor {
     int expect_reset;        /* a RESET we sent is pending: the next run_id is ours */
     int restart_pending;     /* run_id changed without our RESET */
     int sim_silent;          /* set while the simulator is considered down */
+    int lockstep;            /* the latest WORLD_STATE says the simulator runs in lockstep */
+    double batch_time_left;  /* of the latest WORLD_STATE, simulated seconds */
 
     /* the pending command */
     int64_t pending_id;
@@ -191,10 +200,18 @@ static void on_world(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     }
     ex_world_t w;
     int rc = ex_world_from_msg(&m, &w, why, sizeof why);
+    const int lockstep = m.lockstep != 0;
+    const double time_left = m.batch_time_left;
     memtirl_world_state_t_decode_cleanup(&m);
     if (rc != 0) {
         st->messages_rejected++;
         report(st, "WORLD_STATE dropped: %s", why);
+        return;
+    }
+    /* A lockstep simulator repeats its held state with the same seq: proof
+     * of life, not news (waits for a newer world must not end on it). */
+    if (st->have_world && !st->sim_silent && w.run_id == st->world.run_id && w.seq == st->world.seq) {
+        st->world_rx_us = mt_monotonic_us();
         return;
     }
     /* A reordered or duplicated datagram is older than what we hold. Once the
@@ -224,6 +241,8 @@ static void on_world(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         st->expect_reset = 0;
     st->run_id = w.run_id;
     st->world = w;
+    st->lockstep = lockstep;
+    st->batch_time_left = time_left;
     st->have_world = 1;
     st->world_rx_us = mt_monotonic_us();
     st->world_count++;
@@ -478,6 +497,71 @@ static void send_control(executor_t *st, int8_t command, int64_t seed, double sp
     memtirl_sim_control_t_publish_signed(st->auth, st->lcm, "SIM_CONTROL", &c);
 }
 
+/* Lockstep: lets the simulator's idle clock run @p seconds of simulated time
+ * past the latest world (it stops earlier at a batch change). Returns the
+ * simulated time granted up to, or -1 when the simulator runs in real time
+ * and time passes by itself. */
+static int64_t grant_time(executor_t *st, double seconds)
+{
+    if (!st->lockstep)
+        return -1;
+    memtirl_sim_control_t c;
+    memset(&c, 0, sizeof c);
+    c.utime = mt_wall_us();
+    c.seq = st->control_seq++;
+    c.command = MEMTIRL_SIM_CONTROL_T_COMMAND_STEP;
+    c.until_sim_utime = st->world.sim_utime + (int64_t)llround(seconds * 1e6);
+    memtirl_sim_control_t_publish_signed(st->auth, st->lcm, "SIM_CONTROL", &c);
+    return c.until_sim_utime;
+}
+
+typedef struct grant_arg {
+    cond_fn done;          /* what the wait is for; NULL: only the grant */
+    const void *done_arg;
+    int64_t until_us;      /* the grant's end */
+    int64_t run_id;
+    int32_t batch_id;
+} grant_arg_t;
+
+static int cond_done_or_granted(executor_t *st, const void *arg)
+{
+    const grant_arg_t *g = arg;
+    if (g->done && g->done(st, g->done_arg))
+        return 1;
+    /* The grant is used up when the clock stopped at its end or at a batch change. */
+    return !st->world.arm_busy && (st->world.sim_utime >= g->until_us || st->world.run_id != g->run_id ||
+                                   st->world.batch_id != g->batch_id);
+}
+
+/* Lockstep: waits for @p done while granting the clock @p step_s simulated
+ * seconds at a time, for at most @p budget_s simulated seconds. The wall
+ * timeout of each grant only detects a lost simulator; a lost grant is sent
+ * again (grants are idempotent). Returns W_OK when @p done holds (or, for a
+ * NULL @p done, after the first grant), W_TIMEOUT when the budget is spent. */
+static int wait_granting(executor_t *st, cond_fn done, const void *done_arg, double step_s, double budget_s)
+{
+    const int64_t end_us = st->world.sim_utime + (int64_t)llround(budget_s * 1e6);
+    int lost = 0;
+    for (;;) {
+        if (done && done(st, done_arg))
+            return W_OK;
+        if (st->world.sim_utime >= end_us)
+            return W_TIMEOUT;
+        double s = step_s;
+        if ((double)(end_us - st->world.sim_utime) / 1e6 < s)
+            s = (double)(end_us - st->world.sim_utime) / 1e6;
+        grant_arg_t g = {done, done_arg, grant_time(st, s), st->world.run_id, st->world.batch_id};
+        int w = pump_until(st, cond_done_or_granted, &g, st->opt.world_timeout);
+        if (w == W_TIMEOUT && ++lost <= 3)
+            continue;
+        if (w != W_OK)
+            return w;
+        lost = 0;
+        if (!done)
+            return W_OK;
+    }
+}
+
 /* Resets the simulator with @p seed and waits for the new run. */
 static int reset_sim(executor_t *st, int64_t seed)
 {
@@ -587,9 +671,17 @@ static int refocus(executor_t *st)
 static int idle_for_onions(executor_t *st, int target_batches)
 {
     idle_arg_t a = {st->world.batch_id, st->world.run_id, target_batches};
-    int w = pump_until(st, cond_claim_possible, &a, st->opt.idle_timeout);
+    int w;
+    if (st->lockstep) {
+        /* Up to the batch end: the clock stops there, so one grant does it. */
+        double step = st->batch_time_left > 0 ? st->batch_time_left + 0.01 : 1.0;
+        w = wait_granting(st, cond_claim_possible, &a, step, st->opt.idle_timeout);
+    } else {
+        w = pump_until(st, cond_claim_possible, &a, st->opt.idle_timeout);
+    }
     if (w == W_TIMEOUT) {
-        report(st, "no onion to claim for %.0f s", st->opt.idle_timeout);
+        report(st, "no onion to claim for %.0f %s s", st->opt.idle_timeout,
+               st->lockstep ? "simulated" : "wall");
         return STEP_IDLE;
     }
     return w == W_OK ? STEP_IDLE : step_from_wait(w);
@@ -626,7 +718,8 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         if (m != EX_MAP_OK) {
             /* wait for a newer world rather than spin on an inconsistent one */
             int64_t c = st->world_count;
-            int w = pump_until(st, cond_world_after, &c, st->opt.world_timeout);
+            int w = st->lockstep ? wait_granting(st, NULL, NULL, 0.05, 0.05)
+                                 : pump_until(st, cond_world_after, &c, st->opt.world_timeout);
             return w == W_OK || w == W_TIMEOUT ? STEP_IDLE : step_from_wait(w);
         }
     }
@@ -968,7 +1061,9 @@ static void usage(FILE *f)
 "  --no-reset             expert: run in the simulator's current run instead of\n"
 "                         resetting it with --seed first\n"
 "  --sim-speed X          send SET_SPEED X, [0, 1000], after each reset (default: leave it)\n"
-"  Timeouts below are wall seconds in [0.01, 1000000].\n"
+"  Timeouts below are seconds in [0.01, 1000000]. Against a simulator in lockstep\n"
+"  (memtirl-sim --lockstep) the executor grants the simulated time it waits for,\n"
+"  so the wall-clock ones only detect a lost simulator and never change a run.\n"
 "  --result-timeout S     wall seconds to wait for an ARM_RESULT (default 60)\n"
 "  --world-timeout S      wall seconds to wait for a WORLD_STATE after a result or\n"
 "                         for the arm to become idle (default 10)\n"
@@ -977,7 +1072,8 @@ static void usage(FILE *f)
 "  --startup-timeout S    wall seconds to wait for the simulator at start (default 30)\n"
 "  --recover-timeout S    wall seconds to wait for a lost simulator (default 60)\n"
 "  --model-timeout S      wall seconds to wait for a LEARNED_MODEL (default 60)\n"
-"  --idle-timeout S       wall seconds to wait for an onion to claim (default 120)\n"
+"  --idle-timeout S       seconds to wait for an onion to claim (default 120): simulated\n"
+"                         seconds against a simulator in lockstep, else wall seconds\n"
 "  --max-interruptions N  simulator losses or restarts tolerated, 0..1000000 (default 5)\n"
 "  --max-failures N       consecutive failed actions before the segment ends and the\n"
 "                         executor waits for the next batch, 1..1000000 (default 10)\n"
@@ -990,7 +1086,8 @@ MEMTIRL_BUS_OPTIONS_HELP
 "\n"
 "Channels:\n"
 "  subscribes WORLD_STATE, ARM_RESULT, BATCH_RESULT, LEARNED_MODEL (without --model)\n"
-"  publishes  ARM_COMMAND, SIM_CONTROL (reset, speed), DEMONSTRATION,\n"
+"  publishes  ARM_COMMAND, SIM_CONTROL (reset, speed; step grants in lockstep),\n"
+"             DEMONSTRATION,\n"
 "             DEMONSTRATION_LABEL, SORT_OUTCOME, EXECUTOR_STATUS (1 Hz)\n"
 "\n"
 "Exit codes:\n"

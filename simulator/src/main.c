@@ -1,9 +1,11 @@
 /*
  * memtirl-sim: the workcell simulator as an LCM process.
  *
- * One thread, one loop. Each turn it advances the simulation (a chunk of
- * steps when running as fast as possible, or as many steps as the wall clock
- * asks for at a finite speed), publishes what the steps reported, then polls
+ * One thread, one loop. Each turn it advances the simulation as the clock
+ * allows (clock.c: in lockstep while a command runs or a STEP grant is open;
+ * in real time a chunk of steps when running as fast as possible, or as many
+ * steps as the wall clock asks for at a finite speed), publishes what the
+ * steps reported, then polls
  * LCM's file descriptor with a timeout until the next step is due (never 0
  * unless it is behind), handles at most what arrived, and publishes the 1 Hz
  * status and the low-rate map on wall-clock deadlines. Signals only set a
@@ -28,6 +30,8 @@
 #include "memtirl_sim_status_t.h"
 #include "memtirl/wire_check.h"
 
+#include "clock.h"
+
 MEMTIRL_BUS_DEFINE_PUBLISH(memtirl_world_state_t)
 MEMTIRL_BUS_DEFINE_PUBLISH(memtirl_arm_result_t)
 MEMTIRL_BUS_DEFINE_PUBLISH(memtirl_ground_truth_t)
@@ -42,21 +46,17 @@ typedef struct app {
     memtirl_bus_auth_t *auth; /* signs every message sent, verifies every one received */
     memtirl_bus_local_t local;
     sim_t *sim;
-    double speed;
+    sim_clock_t clock; /* when simulated time advances: lockstep or real time */
     int paused;
     const char *octomap_file;
     double map_publish_period;
     int map_dirty;
-    /* wall/sim anchors for finite speed */
-    double anchor_wall, anchor_sim;
-    /* At speed 0 an idle arm's clock runs at real time until this wall time
-     * (see settle()); idle_realtime is that window's length. */
-    double settle_until, idle_realtime;
-    double effective_speed; /* the speed the last loop turn ran at */
     double start_wall;
     double next_status, last_status_wall, last_status_sim;
     double next_map_pub;
     double last_ws_wall;
+    int ws_stale;        /* steps were taken since the last WORLD_STATE */
+    double next_repeat;  /* lockstep: wall time of the next repeat of the held WORLD_STATE */
     int64_t seq_ws, seq_result, seq_batch, seq_truth, seq_status, seq_map;
     int64_t decode_errors, control_rejected;
     int64_t wire_rejected[MEMTIRL_WIRE_NUM_COUNTERS]; /* by memtirl_wire_reason_t - 1 */
@@ -72,8 +72,26 @@ static void publish_world_state(app_t *a)
     ws.utime = mt_wall_us();
     ws.seq = a->seq_ws++;
     ws.paused = (int8_t)a->paused;
+    ws.lockstep = (int8_t)a->clock.lockstep;
     memtirl_world_state_t_publish_signed(a->auth, a->lcm, "WORLD_STATE", &ws);
     a->last_ws_wall = mt_monotonic_s();
+    a->ws_stale = 0;
+    a->next_repeat = a->last_ws_wall + 0.5;
+}
+
+/* Lockstep, clock held: the state is what was last published, so the same
+ * message (same seq) goes out again. Receivers take it as a heartbeat, and
+ * one that lost the original gets it now. */
+static void repeat_world_state(app_t *a)
+{
+    memtirl_world_state_t ws;
+    sim_world_state(a->sim, &ws);
+    ws.utime = mt_wall_us();
+    ws.seq = a->seq_ws - 1;
+    ws.paused = (int8_t)a->paused;
+    ws.lockstep = 1;
+    memtirl_world_state_t_publish_signed(a->auth, a->lcm, "WORLD_STATE", &ws);
+    a->next_repeat = mt_monotonic_s() + 0.5;
 }
 
 static void publish_result(app_t *a, const memtirl_arm_result_t *r)
@@ -134,7 +152,9 @@ static void publish_status(app_t *a, double now)
     m.real_time_factor = dw > 0 ? (m.sim_time - a->last_status_sim) / dw : 0.0;
     if (m.real_time_factor < 0)
         m.real_time_factor = 0; /* across a reset */
-    m.speed = a->speed;
+    m.speed = a->clock.speed;
+    m.lockstep = (int8_t)a->clock.lockstep;
+    m.steps_granted = a->clock.steps_granted;
     m.paused = (int8_t)a->paused;
     m.batch_id = sim_batch_id(a->sim);
     m.commands_received = c->commands_received + a->decode_errors;
@@ -157,23 +177,8 @@ static void publish_status(app_t *a, double now)
     a->last_status_sim = m.sim_time;
 }
 
-static void reanchor(app_t *a)
-{
-    a->anchor_wall = mt_monotonic_s();
-    a->anchor_sim = sim_time(a->sim);
-}
-
-/* Something happened that a controller reacts to (a result, a new batch, a
- * reset, a command). At speed 0, simulated time would otherwise race on at
- * the real-time factor while the controller decides, so its few milliseconds
- * of latency would cost seconds of the batch window and outcomes would depend
- * on machine load. For a short window the idle clock therefore runs at real
- * time, as it would on a workcell; after it (a controller that waits for the
- * batch to end) the clock runs as fast as possible again. */
-static void settle(app_t *a)
-{
-    a->settle_until = mt_monotonic_s() + a->idle_realtime;
-}
+static void reanchor(app_t *a) { sim_clock_reanchor(&a->clock, a->sim); }
+static void settle(app_t *a) { sim_clock_settle(&a->clock); }
 
 /* The one receive gate: every datagram passes here before anything decodes
  * it (LCM's generated decoders trust length fields and ignore trailing
@@ -210,8 +215,10 @@ static void on_arm_command(const lcm_recv_buf_t *rbuf, const char *channel, void
         publish_result(a, &res);
         if (res.status == MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND)
             app_error(a, "command %lld rejected: %s", (long long)cmd.command_id, res.detail);
-        else if (res.status == MEMTIRL_ARM_RESULT_T_STATUS_OK)
-            publish_world_state(a); /* bookkeeping actions change the list and focus */
+        /* Bookkeeping actions change the list and focus; and a controller
+         * waits for the world after every result (in lockstep nothing else
+         * would come). */
+        publish_world_state(a);
     } else {
         publish_world_state(a); /* arm_busy is now 1 */
     }
@@ -237,8 +244,7 @@ static void on_sim_control(const lcm_recv_buf_t *rbuf, const char *channel, void
             app_error(a, "reset with seed %lld refused", (long long)c.seed);
             break;
         }
-        reanchor(a);
-        settle(a);
+        sim_clock_reset(&a->clock, a->sim);
         a->map_dirty = 1;
         publish_truth(a);
         publish_world_state(a);
@@ -253,13 +259,27 @@ static void on_sim_control(const lcm_recv_buf_t *rbuf, const char *channel, void
         publish_world_state(a);
         break;
     case MEMTIRL_SIM_CONTROL_T_COMMAND_SET_SPEED:
+        if (a->clock.lockstep) {
+            /* In lockstep the controller sets the pace; a speed would be ignored. */
+            a->control_rejected++;
+            app_error(a, "speed %g refused: the simulator runs in lockstep (--lockstep)", c.speed);
+            break;
+        }
         if (!isfinite(c.speed) || c.speed < 0 || c.speed > 1000) {
             a->control_rejected++;
             app_error(a, "speed %g refused (0 = as fast as possible, else (0, 1000])", c.speed);
             break;
         }
-        a->speed = c.speed;
+        a->clock.speed = c.speed;
         reanchor(a);
+        break;
+    case MEMTIRL_SIM_CONTROL_T_COMMAND_STEP:
+        if (!a->clock.lockstep) {
+            a->control_rejected++;
+            app_error(a, "STEP refused: the simulator runs in real time (start it with --lockstep)");
+            break;
+        }
+        sim_clock_grant(&a->clock, a->sim, c.until_sim_utime);
         break;
     case MEMTIRL_SIM_CONTROL_T_COMMAND_NEW_BATCH:
         if (sim_new_batch(a->sim) != 0) {
@@ -292,6 +312,7 @@ static void handle_events(app_t *a, int ev)
         publish_result(a, sim_last_result(a->sim));
     if (ev & SIM_EV_OCTOMAP)
         a->map_dirty = 1;
+    a->ws_stale = 1;
     if (ev & (SIM_EV_RESULT | SIM_EV_BATCH_START))
         settle(a);
     /* WORLD_STATE follows the simulated rate, but at most 100 Hz of wall
@@ -300,6 +321,13 @@ static void handle_events(app_t *a, int ev)
     if ((ev & (SIM_EV_RESULT | SIM_EV_BATCH_END | SIM_EV_BATCH_START)) ||
         ((ev & SIM_EV_WORLD_STATE) && mt_monotonic_s() - a->last_ws_wall >= 0.01))
         publish_world_state(a);
+}
+
+static void on_step_events(void *user, int ev) { handle_events(user, ev); }
+
+static void on_slip(void *user, double speed)
+{
+    app_error((app_t *)user, "cannot keep up with speed %g; simulated time slips", speed);
 }
 
 static void usage(FILE *f)
@@ -317,7 +345,11 @@ static void usage(FILE *f)
             "  --seed N                   seed of the run, 0..2^63-1 (default %llu)\n"
             "  --speed S                  1 = real time, 0 = as fast as possible, else S x real time,\n"
             "                             at most 1000 (default 1)\n"
-            "  --idle-realtime SEC        at speed 0, after a result, a command, a new batch or a reset,\n"
+            "  --lockstep                 simulated time advances only while a command runs or a\n"
+            "                             SIM_CONTROL STEP grant is open; otherwise the clock holds\n"
+            "                             until the controller acts, so runs do not depend on the\n"
+            "                             machine's speed or load (--speed is then unused)\n"
+            "  --idle-realtime SEC        real time at speed 0, after a result, a command, a new batch or a reset,\n"
             "                             an idle arm's clock runs at real time for SEC wall seconds, so a\n"
             "                             controller's latency costs what it would on a workcell, not the\n"
             "                             real-time factor times more (default 0.5; 0 = never; at most 60)\n"
@@ -349,9 +381,11 @@ static void usage(FILE *f)
             "  --help                     this text\n"
             "\n"
             "Channels:\n"
-            "  subscribes ARM_COMMAND (memtirl.arm_command_t), SIM_CONTROL (memtirl.sim_control_t)\n"
+            "  subscribes ARM_COMMAND (memtirl.arm_command_t), SIM_CONTROL (memtirl.sim_control_t:\n"
+            "             RESET, PAUSE, RESUME, SET_SPEED (real time only), NEW_BATCH, STEP (lockstep only))\n"
             "  publishes  WORLD_STATE (world_state_t, every 0.05 simulated s, at most 100 Hz wall, and\n"
-            "             at every command start/finish), ARM_RESULT (arm_result_t, one per command),\n"
+            "             at every command start/finish; in lockstep also when the clock stops, and\n"
+            "             repeated with the same seq twice a wall second while it holds), ARM_RESULT (arm_result_t, one per command),\n"
             "             BATCH_RESULT (batch_result_t, each batch end), GROUND_TRUTH (ground_truth_t,\n"
             "             each batch start; evaluators only), SIM_STATUS (sim_status_t, 1 Hz wall),\n"
             "             WORKSPACE_OCTOMAP (workspace_octomap_t, OcTree::writeBinary bytes)\n"
@@ -374,7 +408,7 @@ static void usage(FILE *f)
 enum {
     O_URL = 256, O_SEED, O_SPEED, O_PAUSED, O_ONIONS, O_RATIO, O_WINDOW, O_BATCHES, O_BELT, O_STEP,
     O_JSCALE, O_CSPEED, O_BMIN, O_BMAX, O_VCOS, O_VMIN, O_MISS, O_FP, O_IERR, O_RES, O_MPER,
-    O_MPUB, O_WRITE, O_NOPLAN, O_IDLE_RT, O_HELP, O_KEY, O_NOAUTH, O_MULTI
+    O_MPUB, O_WRITE, O_NOPLAN, O_IDLE_RT, O_HELP, O_KEY, O_NOAUTH, O_MULTI, O_LOCKSTEP
 };
 
 int main(int argc, char **argv)
@@ -405,6 +439,7 @@ int main(int argc, char **argv)
         {"write-octomap", required_argument, 0, O_WRITE},
         {"no-octomap-planning", no_argument, 0, O_NOPLAN},
         {"idle-realtime", required_argument, 0, O_IDLE_RT},
+        {"lockstep", no_argument, 0, O_LOCKSTEP},
         {"help", no_argument, 0, O_HELP},
         {"key-file", required_argument, 0, O_KEY},
         {"no-auth", no_argument, 0, O_NOAUTH},
@@ -414,9 +449,8 @@ int main(int argc, char **argv)
     sim_config_default(&cfg);
     app_t a;
     memset(&a, 0, sizeof a);
-    a.speed = 1.0;
-    a.idle_realtime = 0.5;
-    a.effective_speed = -1.0;
+    double speed = 1.0, idle_realtime = 0.5;
+    int lockstep = 0;
     a.map_publish_period = 2.0;
     const char *url = NULL;
     const char *key_file = NULL;
@@ -432,9 +466,10 @@ int main(int argc, char **argv)
         switch (c) {
         case O_URL: url = v; break;
         case O_SEED: bad = mt_opt_uint64(PROG, name, v, 0, INT64_MAX, &cfg.seed); break;
-        case O_SPEED: bad = mt_opt_double(PROG, name, v, 0, 1000, 0, &a.speed); break;
+        case O_SPEED: bad = mt_opt_double(PROG, name, v, 0, 1000, 0, &speed); break;
+        case O_LOCKSTEP: lockstep = 1; break;
         case O_PAUSED: a.paused = 1; break;
-        case O_IDLE_RT: bad = mt_opt_double(PROG, name, v, 0, 60, 0, &a.idle_realtime); break;
+        case O_IDLE_RT: bad = mt_opt_double(PROG, name, v, 0, 60, 0, &idle_realtime); break;
         case O_ONIONS: bad = mt_opt_int(PROG, name, v, 1, SIM_MAX_ONIONS_PER_BATCH, &cfg.onions_per_batch); break;
         case O_RATIO: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &cfg.blemished_ratio); break;
         case O_WINDOW: bad = mt_opt_double(PROG, name, v, 1, 3600, 0, &cfg.batch_window); break;
@@ -474,6 +509,7 @@ int main(int argc, char **argv)
         return MT_EXIT_USAGE;
     }
     mt_log_init(&a.log, PROG, 1.0);
+    sim_clock_init(&a.clock, lockstep, speed, idle_realtime, cfg.step);
 
     char berr[512];
     if (memtirl_bus_url_check(url, multi_host, berr, sizeof berr) != 0) {
@@ -543,49 +579,19 @@ int main(int argc, char **argv)
     reanchor(&a);
     publish_truth(&a);
     publish_world_state(&a);
-    const double dt = cfg.step;
 
     while (rc == MT_EXIT_OK && !mt_signals_received()) {
+        int timeout_ms = sim_clock_advance(&a.clock, a.sim, a.paused, on_step_events, &a, on_slip);
         double now = mt_monotonic_s();
-        int timeout_ms = 100;
-        if (!a.paused) {
-            double speed = a.speed;
-            if (speed == 0.0 && !sim_arm_busy(a.sim) && now < a.settle_until)
-                speed = 1.0;
-            if (speed != a.effective_speed) {
-                reanchor(&a);
-                a.effective_speed = speed;
-            }
-            if (speed == 0.0 && sim_finished(a.sim) && !sim_arm_busy(a.sim)) {
-                /* The last batch is over and the arm idle: nothing would
-                 * happen, so do not burn a core simulating it. */
-                reanchor(&a);
-            } else if (speed == 0.0) {
-                /* As fast as possible, but look at LCM every 5 ms. */
-                const double until = now + 0.005;
-                int k = 0;
-                do {
-                    handle_events(&a, sim_step(a.sim));
-                } while (++k % 16 || mt_monotonic_s() < until);
-                timeout_ms = 0;
-            } else {
-                const double target = a.anchor_sim + speed * (now - a.anchor_wall);
-                long due = (long)floor((target - sim_time(a.sim)) / dt);
-                if (due > (long)(0.25 / dt)) {
-                    /* Too far behind (slow machine): drop the backlog rather
-                     * than spiral, and report it. */
-                    app_error(&a, "cannot keep up with speed %g; simulated time slips", speed);
-                    reanchor(&a);
-                    due = (long)(0.25 / dt);
-                }
-                for (long k = 0; k < due && !mt_signals_received(); ++k)
-                    handle_events(&a, sim_step(a.sim));
-                const double next_due = a.anchor_wall + (sim_time(a.sim) + dt - a.anchor_sim) / speed;
-                const double wait = next_due - mt_monotonic_s();
-                timeout_ms = wait <= 0 ? 0 : (int)ceil(wait * 1e3);
-                if (timeout_ms > 100)
-                    timeout_ms = 100;
-            }
+        if (a.clock.held) {
+            /* The controller decides on what it saw when the clock stopped. */
+            if (a.ws_stale)
+                publish_world_state(&a);
+            else if (now >= a.next_repeat)
+                repeat_world_state(&a);
+            const double to_repeat = a.next_repeat - now;
+            if (to_repeat * 1e3 < timeout_ms)
+                timeout_ms = to_repeat <= 0 ? 0 : (int)ceil(to_repeat * 1e3);
         }
         now = mt_monotonic_s();
         if (now >= a.next_status) {

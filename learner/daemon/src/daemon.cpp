@@ -755,6 +755,14 @@ void Daemon::finish(JobResult &&r)
                  seconds_between(r.evaluated, picked_up) * 1e3, store_s * 1e3);
     if (m.status != memtirl::learned_model_t::STATUS_OK) note_error("request " + std::to_string(r.request.request_id) + ": " + m.error);
     st_.progress = m.status == memtirl::learned_model_t::STATUS_OK ? 1.0 : st_.progress;
+    if (m.status == memtirl::learned_model_t::STATUS_OK) {
+        // The last progress report describes the last iterate the method
+        // looked at (a restart, a cluster count later pruned), not the model
+        // it answered with: status shows the model.
+        st_.iteration = m.iterations;
+        st_.objective = m.objective;
+        st_.clusters = m.num_behaviours;
+    }
 }
 
 void Daemon::handle_worker_events(Clock::time_point now)
