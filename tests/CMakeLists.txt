@@ -2,8 +2,8 @@
 # "integration"), each on its own LCM port. One folder per area; an area is
 # built only when the component it tests is (see MEMTIRL_COMPONENTS).
 set(_all_components learner simulator executor tools)
-foreach(area learner simulator executor tools system)
-  if(area STREQUAL "system")
+foreach(area learner simulator executor tools system launch)
+  if(area STREQUAL "system" OR area STREQUAL "launch")
     set(_needed ${_all_components})
   else()
     set(_needed ${area})
