@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Starts lcm-spy with memtirl's message types so that every channel decodes.
 # Debian's /usr/bin/lcm-spy passes a JVM flag that JDK 17 rejects, so this
-# runs the Spy class directly.
+# runs the Spy class directly (tools/lcm-gui-common.sh).
 #   tools/lcm-spy.sh [--lcm-url URL] [--build DIR]
 # Default URL: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0.
 set -euo pipefail
@@ -14,8 +14,8 @@ usage: $0 [--lcm-url URL] [--build DIR]
   --lcm-url URL  LCM provider URL to watch (default: \$LCM_DEFAULT_URL or
                  udpm://239.255.76.67:7667?ttl=0)
   --build DIR    build folder holding share/java/memtirl_lcmtypes.jar (default: build/)
-Exit codes: 0 lcm-spy closed normally; 64 bad option; 69 the types jar or Java
-is missing; otherwise lcm-spy's own. The meanings are the project's one table
+Exit codes: 0 lcm-spy closed normally; 64 bad option; 69 no display, or the
+types jar or Java is missing; otherwise lcm-spy's own. The meanings are the project's one table
 (README.md, "Exit codes").
 USAGE
 }
@@ -29,8 +29,8 @@ while [ $# -gt 0 ]; do
     *) echo "lcm-spy.sh: unknown option '$1'" >&2; usage >&2; exit 64 ;;
   esac
 done
-jar="$build/share/java/memtirl_lcmtypes.jar"
-[ -f "$jar" ] || { echo "lcm-spy.sh: $jar not found: build the project first (cmake --build build)" >&2; exit 69; }
-command -v java >/dev/null || { echo "lcm-spy.sh: java not found: apt-get install default-jdk-headless" >&2; exit 69; }
-cp="/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar:$jar"
+# shellcheck source=tools/lcm-gui-common.sh
+. "$here/tools/lcm-gui-common.sh"
+cp="$(lcm_gui_classpath lcm-spy.sh "$build")"
+lcm_gui_need_display lcm-spy.sh
 exec java -cp "$cp" lcm.spy.Spy --lcm-url="$url"

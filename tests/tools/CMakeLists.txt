@@ -22,5 +22,10 @@ add_test(NAME tools.file_exit_codes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/file_exit_codes.sh ${CMAKE_BINARY_DIR} 7693)
 set_tests_properties(tools.file_exit_codes PROPERTIES LABELS integration TIMEOUT 120)
 
+add_test(NAME tools.lcm_gui_wrappers
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm_gui_wrappers.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} 7694)
+set_tests_properties(tools.lcm_gui_wrappers PROPERTIES LABELS integration TIMEOUT 90)
+
 # The build's bus key for every test above (common/bus).
 memtirl_bus_test_env()
