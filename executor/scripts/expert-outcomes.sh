@@ -16,7 +16,7 @@ if [ -z "${MEMTIRL_KEY_FILE:-}" ]; then
 fi
 trap 'kill $SIM 2>/dev/null; wait 2>/dev/null; rm -rf "$TMP"' EXIT
 "$BIN/memtirl-solve" --experts "$ROOT/config/experts.ini" --model-out "$TMP/experts.model" >/dev/null 2>&1
-"$BIN/memtirl-sim" --speed 0 >"$TMP/sim.log" 2>&1 </dev/null &
+"$BIN/memtirl-sim" --lockstep >"$TMP/sim.log" 2>&1 </dev/null &
 SIM=$!
 for s in $(seq 1 "$SEEDS"); do
   "$BIN/memtirl-executor" --mode evaluate --model "$TMP/experts.model" --seed "$s" \
