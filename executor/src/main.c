@@ -501,18 +501,24 @@ static void send_control(executor_t *st, int8_t command, int64_t seed, double sp
  * past the latest world (it stops earlier at a batch change). Returns the
  * simulated time granted up to, or -1 when the simulator runs in real time
  * and time passes by itself. */
-static int64_t grant_time(executor_t *st, double seconds)
+static void send_step(executor_t *st, int64_t until_us)
 {
-    if (!st->lockstep)
-        return -1;
     memtirl_sim_control_t c;
     memset(&c, 0, sizeof c);
     c.utime = mt_wall_us();
     c.seq = st->control_seq++;
     c.command = MEMTIRL_SIM_CONTROL_T_COMMAND_STEP;
-    c.until_sim_utime = st->world.sim_utime + (int64_t)llround(seconds * 1e6);
+    c.until_sim_utime = until_us;
     memtirl_sim_control_t_publish_signed(st->auth, st->lcm, "SIM_CONTROL", &c);
-    return c.until_sim_utime;
+}
+
+static int64_t grant_time(executor_t *st, double seconds)
+{
+    if (!st->lockstep)
+        return -1;
+    const int64_t until = st->world.sim_utime + (int64_t)llround(seconds * 1e6);
+    send_step(st, until);
+    return until;
 }
 
 typedef struct grant_arg {
@@ -534,14 +540,13 @@ static int cond_done_or_granted(executor_t *st, const void *arg)
 }
 
 /* Lockstep: waits for @p done while granting the clock @p step_s simulated
- * seconds at a time, for at most @p budget_s simulated seconds. The wall
- * timeout of each grant only detects a lost simulator; a lost grant is sent
- * again (grants are idempotent). Returns W_OK when @p done holds (or, for a
- * NULL @p done, after the first grant), W_TIMEOUT when the budget is spent. */
+ * seconds at a time, for at most @p budget_s simulated seconds. Returns W_OK
+ * when @p done holds (or, for a NULL @p done, after the first grant),
+ * W_TIMEOUT when the budget is spent or the simulator stops honouring grants,
+ * or why the wait was interrupted. */
 static int wait_granting(executor_t *st, cond_fn done, const void *done_arg, double step_s, double budget_s)
 {
     const int64_t end_us = st->world.sim_utime + (int64_t)llround(budget_s * 1e6);
-    int lost = 0;
     for (;;) {
         if (done && done(st, done_arg))
             return W_OK;
@@ -551,12 +556,24 @@ static int wait_granting(executor_t *st, cond_fn done, const void *done_arg, dou
         if ((double)(end_us - st->world.sim_utime) / 1e6 < s)
             s = (double)(end_us - st->world.sim_utime) / 1e6;
         grant_arg_t g = {done, done_arg, grant_time(st, s), st->world.run_id, st->world.batch_id};
-        int w = pump_until(st, cond_done_or_granted, &g, st->opt.world_timeout);
-        if (w == W_TIMEOUT && ++lost <= 3)
-            continue;
+        /* A slow machine only makes the grant take longer: while simulated
+         * time moves, keep waiting. A grant that moved nothing within
+         * --world-timeout was lost: send the same one again (the simulator
+         * ignores a repeat), and give up after three. */
+        int w, stalled = 0;
+        for (;;) {
+            const int64_t t = st->world.sim_utime;
+            w = pump_until(st, cond_done_or_granted, &g, st->opt.world_timeout);
+            if (w != W_TIMEOUT)
+                break;
+            stalled = st->world.sim_utime == t ? stalled + 1 : 0;
+            if (stalled > 3)
+                break;
+            if (stalled)
+                send_step(st, g.until_us);
+        }
         if (w != W_OK)
             return w;
-        lost = 0;
         if (!done)
             return W_OK;
     }
@@ -772,7 +789,15 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         int64_t sent_count = st->world_count;
         memtirl_arm_command_t_publish_signed(st->auth, st->lcm, "ARM_COMMAND", &c);
         st->commands_sent++;
-        int w = pump_until(st, cond_result_or_idle, &sent_count, st->opt.result_timeout);
+        int w;
+        for (;;) {
+            /* In lockstep a slow machine only makes the action take longer in
+             * wall time: while its simulated time moves, keep waiting. */
+            const int64_t t = st->world.sim_utime;
+            w = pump_until(st, cond_result_or_idle, &sent_count, st->opt.result_timeout);
+            if (w != W_TIMEOUT || !st->lockstep || st->world.sim_utime == t || !st->world.arm_busy)
+                break;
+        }
         if (w != W_OK && w != W_TIMEOUT) {
             st->pending_id = -1;
             return step_from_wait(w);
@@ -1064,7 +1089,8 @@ static void usage(FILE *f)
 "  Timeouts below are seconds in [0.01, 1000000]. Against a simulator in lockstep\n"
 "  (memtirl-sim --lockstep) the executor grants the simulated time it waits for,\n"
 "  so the wall-clock ones only detect a lost simulator and never change a run.\n"
-"  --result-timeout S     wall seconds to wait for an ARM_RESULT (default 60)\n"
+"  --result-timeout S     wall seconds to wait for an ARM_RESULT (default 60; in lockstep,\n"
+"                         wall seconds in which the action's simulated time does not move)\n"
 "  --world-timeout S      wall seconds to wait for a WORLD_STATE after a result or\n"
 "                         for the arm to become idle (default 10)\n"
 "  --sim-timeout S        wall seconds without WORLD_STATE before the simulator is\n"

@@ -119,7 +119,9 @@ struct Status {
 };
 
 struct WorldState {
-    int64_t run_id = -1, sim_utime = -1;
+    int64_t run_id = -1, sim_utime = -1, seq = -1;
+    int32_t batch_id = -1;
+    int lockstep = 0;
     int32_t held = -1, num_onions = 0;
     int gripper = -1, list_status = -1, arm_busy = 0;
     int n = 0;
@@ -176,12 +178,13 @@ public:
         c.target_onion = target;
         memtirl_arm_command_t_publish_signed(auth_.get(), lcm_, "ARM_COMMAND", &c);
     }
-    void send_control(int command, int64_t seed = 0, double speed = 0)
+    void send_control(int command, int64_t seed = 0, double speed = 0, int64_t until_sim_utime = 0)
     {
         memtirl_sim_control_t c{};
         c.command = static_cast<int8_t>(command);
         c.seed = seed;
         c.speed = speed;
+        c.until_sim_utime = until_sim_utime;
         memtirl_sim_control_t_publish_signed(auth_.get(), lcm_, "SIM_CONTROL", &c);
     }
     // Waits for the ARM_RESULT of command id.
@@ -234,6 +237,9 @@ private:
             return;
         b->ws.run_id = m.run_id;
         b->ws.sim_utime = m.sim_utime;
+        b->ws.seq = m.seq;
+        b->ws.batch_id = m.batch_id;
+        b->ws.lockstep = m.lockstep;
         b->ws.held = m.held_onion;
         b->ws.num_onions = m.num_onions;
         b->ws.gripper = m.gripper_location;
@@ -461,6 +467,57 @@ TEST(SimProcess, ControlResetPauseSpeed)
     ASSERT_TRUE(bus.wait_for([&] { return bus.status.n >= n0 + 3; }, 5));
     EXPECT_GT(bus.status.rtf, 5.0);
     EXPECT_GT(bus.status.sim_time, t0 + 5.0);
+    EXPECT_EQ(sim.stop(), 0);
+}
+
+// Lockstep: the clock holds while the arm is idle (the held state is repeated
+// with the same seq), runs a macro-action to its end and no further, runs a
+// STEP grant to exactly its time, stops a grant at a batch change, ignores a
+// stale grant, and refuses SET_SPEED.
+TEST(SimProcess, LockstepClockHoldsUntilCommandOrGrant)
+{
+    Bus bus(7616);
+    Process sim(sim_args(bus, {"--lockstep", "--seed", "2", "--batch-window", "20"}), log_path("lockstep"));
+    ASSERT_TRUE(bus.wait_for([&] { return bus.status.n > 0 && bus.ws.n > 0; }, 15));
+    EXPECT_EQ(bus.ws.lockstep, 1);
+    auto held_for = [&](double seconds) {
+        const int64_t t = bus.ws.sim_utime, seq = bus.ws.seq;
+        const int n = bus.ws.n;
+        bus.wait_for([] { return false; }, seconds);
+        EXPECT_EQ(bus.ws.sim_utime, t) << "the clock moved while the arm was idle";
+        EXPECT_EQ(bus.ws.seq, seq) << "a new state while holding";
+        EXPECT_GT(bus.ws.n, n) << "no repeat of the held state";
+    };
+    held_for(1.2);
+    const int64_t t0 = bus.ws.sim_utime;
+    bus.send_control(MEMTIRL_SIM_CONTROL_T_COMMAND_STEP, 0, 0, t0 + 300000);
+    ASSERT_TRUE(bus.wait_for([&] { return bus.ws.sim_utime >= t0 + 300000; }, 5));
+    EXPECT_EQ(bus.ws.sim_utime, t0 + 300000);
+    bus.send_control(MEMTIRL_SIM_CONTROL_T_COMMAND_STEP, 0, 0, t0 + 100000); // stale
+    held_for(0.8);
+
+    bus.send_command(1, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, -1);
+    memtirl_arm_result_t r;
+    ASSERT_TRUE(bus.result_of(1, &r, 5));
+    ASSERT_EQ(r.status, MEMTIRL_ARM_RESULT_T_STATUS_OK);
+    const int64_t before_pick = bus.ws.sim_utime;
+    EXPECT_EQ(before_pick, t0 + 300000) << "a claim takes no simulated time";
+    bus.send_command(2, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, r.target_onion);
+    ASSERT_TRUE(bus.result_of(2, &r, 30));
+    ASSERT_EQ(r.status, MEMTIRL_ARM_RESULT_T_STATUS_OK);
+    ASSERT_TRUE(bus.wait_for([&] { return bus.ws.arm_busy == 0 && bus.ws.sim_utime > before_pick; }, 5));
+    EXPECT_NEAR((bus.ws.sim_utime - before_pick) / 1e6, r.duration, 0.0011);
+    held_for(1.0);
+
+    const int32_t batch = bus.ws.batch_id;
+    bus.send_control(MEMTIRL_SIM_CONTROL_T_COMMAND_STEP, 0, 0, bus.ws.sim_utime + 100000000);
+    ASSERT_TRUE(bus.wait_for([&] { return bus.ws.batch_id != batch && bus.ws.arm_busy == 0; }, 30));
+    held_for(1.0);
+    EXPECT_NEAR(bus.ws.sim_utime / 1e6, 20.0, 0.0011) << "the grant did not stop at the batch change";
+
+    const int64_t rejected = bus.status.commands_rejected;
+    bus.send_control(MEMTIRL_SIM_CONTROL_T_COMMAND_SET_SPEED, 0, 1.0);
+    EXPECT_TRUE(bus.wait_for([&] { return bus.status.commands_rejected > rejected; }, 3));
     EXPECT_EQ(sim.stop(), 0);
 }
 
