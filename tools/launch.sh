@@ -161,6 +161,15 @@ spawn() {
   ORDER+=("$name")
 }
 
+# nap SECONDS: a sleep that a trapped signal interrupts (and stop_all ends).
+nap_pid=""
+nap() {
+  sleep "$1" &
+  nap_pid=$!
+  wait "$nap_pid" || true
+  nap_pid=""
+}
+
 # finish NAME: waits for NAME and returns its exit status; a signal trapped
 # meanwhile interrupts the wait (and the trap ends the run).
 finish() {
@@ -214,6 +223,7 @@ check_alive() {
 
 stop_all() {
   local name pid i any
+  [ -z "$nap_pid" ] || kill "$nap_pid" 2>/dev/null || true
   # Steps and helpers first (newest first), then the daemons; the logger last,
   # so that it records the end of the run.
   for (( i=${#ORDER[@]}-1; i>=0; i-- )); do
@@ -256,8 +266,7 @@ run_step() {
   local pid="${KIDS[$name]}"
   while kill -0 "$pid" 2>/dev/null; do
     check_alive || exit 79
-    sleep 0.2 &
-    wait $! || true
+    nap 0.2
   done
   local rc=0
   finish "$name" || rc=$?
@@ -369,7 +378,7 @@ evaluate() {  # label, model file, seed
     --csv "$table_csv" --label "$label" --seed "$seed" --count-from-model "$model" \
     --match-experts "$out/experts.model" "$model" --timeout 1200
   # The recorder must be subscribed before the first outcome (seconds away).
-  sleep 0.3 & wait $!
+  nap 0.3
   run_step "evaluate-$label-$seed" "$bin/memtirl-executor" --lcm-url "$url" --mode evaluate \
     --model "$model" --batches "$eval_batches" --seed "$seed"
   if ! finish "$table"; then
@@ -381,7 +390,7 @@ for m in "${methods[@]}"; do
   say "learning with $m (progress in $out/logs/learn-$m.log)"
   spawn "capture-$m" "$out/logs/capture-$m.log" "$bin/memtirl-lcm-wait" --lcm-url "$url" \
     --timeout 1800 --save "$out/learned-$m.model" LEARNED_MODEL
-  sleep 0.3 & wait $!  # the capture must be subscribed before the model can be published
+  nap 0.3  # the capture must be subscribed before the model can be published
   run_step "learn-$m" "$bin/memtirl" learn --lcm-url "$url" --method "$m" --wait --timeout 1800
   finish "capture-$m" || { say "no LEARNED_MODEL captured for $m"; log_excerpt "$out/logs/capture-$m.log"; exit 79; }
   # The whole summary (count, objective, ILE, every behaviour's weights,
@@ -440,6 +449,6 @@ say "done in $(( $(date +%s) - t_start )) s"
 
 if [ "$keep" -eq 1 ]; then
   say "--keep: processes still running on $url (tools/lcm-spy.sh --lcm-url '$url'; for memtirl status: export MEMTIRL_KEY_FILE=$out/bus.key); Ctrl-C stops them"
-  while check_alive; do sleep 1 & wait $! || true; done
+  while check_alive; do nap 1; done
   exit 79
 fi
