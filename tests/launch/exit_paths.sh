@@ -2,7 +2,8 @@
 # tools/launch.sh leaves no process of its run behind, whichever way it ends,
 # and says why it ended:
 #   exit_paths.sh SOURCE_DIR BUILD_DIR PORT PATH
-# PATH: int (Ctrl-C: SIGINT to its process group), term, hup (to the script
+# PATH: done (a short run to its end), keep (--keep: the processes stay for
+# memtirl status, which shows the model just learned, until Ctrl-C), int (Ctrl-C: SIGINT to its process group), term, hup (to the script
 # alone), failed-step (the evaluating executor fails while a table recorder
 # runs), crashed-daemon (the simulator is killed), busy-port (another memtirl
 # system is talking on the port), bad-experts, usage.
@@ -12,8 +13,11 @@ src="$1"; build="$2"; port="$3"; path="$4"
 tmp=$(mktemp -d)
 out="$tmp/run"
 others=()
+launch=""
 cleanup() {
   local p
+  # A failed check may leave the run going (--keep): stop it like Ctrl-C.
+  [ -z "$launch" ] || kill -INT -- "-$launch" 2>/dev/null || true
   for p in "${others[@]}"; do kill "$p" 2>/dev/null || true; done
   wait 2>/dev/null || true
   rm -rf "$tmp"
@@ -45,7 +49,7 @@ start() {  # launch.sh options...
 wait_for() {  # pattern, seconds
   local i
   for (( i = 0; i < $2 * 10; i++ )); do
-    grep -qE "$1" "$tmp/launch.out" 2>/dev/null && return 0
+    grep -qE -e "$1" "$tmp/launch.out" 2>/dev/null && return 0
     kill -0 "$launch" 2>/dev/null || break
     sleep 0.1
   done
@@ -62,6 +66,24 @@ ended() {  # expected exit status
 
 bin="$build/bin"
 case "$path" in
+  done)
+    start --episodes 4 --seeds 1 --batches 1
+    ended 0
+    grep -q "sorting outcomes" "$tmp/launch.out" || fail "no table printed"
+    ;;
+  keep)
+    start --episodes 4 --seeds 1 --batches 1 --keep
+    wait_for "--keep: processes still running" 180
+    "$bin/memtirl" status --key-file "$out/bus.key" --lcm-url "udpm://239.255.76.67:$port?ttl=0" \
+      --window 1.5 >"$tmp/status" || fail "memtirl status failed"
+    n=$(sed -n 's/^model [0-9]* (method memtirl.*, \([0-9]*\) behaviours\{0,1\},.*/\1/p' "$out/logs/learn-memtirl.log")
+    obj=$(sed -n 's/^model [0-9]* (method memtirl.* objective \(.*\)$/\1/p' "$out/logs/learn-memtirl.log")
+    [ -n "$n" ] && [ -n "$obj" ] || fail "no model line in the learn log"
+    line=$(grep '^LEARNER_STATUS' "$tmp/status") || fail "status did not hear the learner"
+    case "$line" in *" obj $obj "*" clusters $n "*) ;;
+      *) fail "status shows '$line', the model had $n behaviours, objective $obj" ;; esac
+    kill -INT -- "-$launch"; ended 130
+    ;;
   int|term|hup)
     start --episodes 200
     wait_for "expert demonstrates" 60
