@@ -48,3 +48,8 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/daemon/CMakeLists.txt)
   add_subdirectory(daemon)
 endif()
+
+# The Python package (learner/python, docs/python.md).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
+endif()
