@@ -22,6 +22,16 @@ from . import _core
 from .dense import mdp_from_dense, sa_array
 
 
+def normalized_transitions(env) -> np.ndarray:
+    """env.transition_matrix in float64 with each row renormalised to sum to 1.
+
+    seals' random environments store float32 rows whose sums are off by up to
+    1.2e-7, beyond memtirl's 1e-9 check; give imitation this same matrix
+    (env.transition_matrix = normalized_transitions(env)) to compare the two."""
+    T = np.asarray(env.transition_matrix, dtype=np.float64)
+    return T / T.sum(axis=2, keepdims=True)
+
+
 def from_seals(env, features: Union[str, np.ndarray] = "onehot",
                discount: float = 1.0) -> Tuple[_core.TabularMdp, Optional[np.ndarray]]:
     """A memtirl MDP from a seals tabular model environment.
@@ -34,7 +44,7 @@ def from_seals(env, features: Union[str, np.ndarray] = "onehot",
     env.horizon, as imitation's MCE IRL defaults to.
     Returns (mdp, true_theta or None).
     """
-    T = np.asarray(env.transition_matrix, dtype=np.float64)
+    T = normalized_transitions(env)
     S = T.shape[0]
     R = np.asarray(env.reward_matrix, dtype=np.float64)
     if R.ndim != 1:

@@ -76,6 +76,7 @@ def test_matches_imitation_mce_on_seals():
         transition_matrix=rng.dirichlet(np.ones(30), size=(30, 3)), reward_matrix=rng.normal(size=30),
         horizon=9, initial_state_dist=rng.dirichlet(np.ones(30))))
     for env in envs:
+        env.transition_matrix = bridge.normalized_transitions(env)  # seals' rows are float32
         V, _, pi = mce.mce_partition_fh(env)
         _, Dcum = mce.mce_occupancy_measures(env, pi=pi)
         check_equal(env, V, pi, Dcum)
