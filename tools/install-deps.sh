@@ -12,7 +12,7 @@ PACKAGES=(
   default-jdk-headless libjchart2d-java
   xvfb octovis gnuplot-nox
   libssl-dev
-  procps psmisc python3
+  procps psmisc python3 python3-venv python3-dev
   clang-14 libclang-rt-14-dev
 )
 
@@ -23,8 +23,12 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 
+# The Python package's tests run in a venv with pip packages from PyPI.
+python_venv() { bash "$(dirname "${BASH_SOURCE[0]}")/python-venv.sh"; }
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
+  python_venv
   exit 0
 fi
 
@@ -40,3 +44,4 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 echo "install-deps: done"
+python_venv
