@@ -84,3 +84,9 @@ endif()
 if(MEMTIRL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+
+# The C++ half of bench/solve_overhead.py (docs/performance.md, "Python").
+if(MEMTIRL_BUILD_BENCHMARKS)
+  add_executable(memtirl_python_overhead_bench bench/solve_overhead.cpp)
+  target_link_libraries(memtirl_python_overhead_bench PRIVATE memtirl_learner)
+endif()

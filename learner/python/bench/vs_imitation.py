@@ -39,7 +39,9 @@ def main():
         env = random_trans.RandomTransitionEnv(n_states=S, n_actions=a.actions, branch_factor=a.branch,
                                                horizon=a.horizon, random_obs=False, generator_seed=1)
         env.transition_matrix = bridge.normalized_transitions(env)
-        mdp, theta = bridge.from_seals(env)
+        # One feature, the env's reward (weight 1): a pass for a given reward, like
+        # imitation's. One-hot features would store S features per nonzero of P.
+        mdp, theta = bridge.from_seals(env, features="reward")
 
         def imitation_pass():
             _, _, pi = mce_irl.mce_partition_fh(env)
