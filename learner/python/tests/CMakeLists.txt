@@ -21,3 +21,11 @@ foreach(suite core learn bus bridge)
     COMMAND ${venv_python} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.py)
   set_tests_properties(python.${suite} PROPERTIES LABELS unit ENVIRONMENT "${py_env}" TIMEOUT 120)
 endforeach()
+
+# Python on the bus against the real daemon (LCM port 7681, label integration).
+if("tests" IN_LIST MEMTIRL_COMPONENTS AND TARGET memtirl-learner)
+  add_test(NAME python.lcm_daemon
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm_daemon.sh ${CMAKE_BINARY_DIR}/bin 7681 ${PROJECT_SOURCE_DIR}
+            ${venv_python} ${CMAKE_BINARY_DIR}/python)
+  set_tests_properties(python.lcm_daemon PROPERTIES LABELS integration TIMEOUT 180)
+endif()
