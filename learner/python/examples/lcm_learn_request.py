@@ -30,14 +30,21 @@ from memtirl.msg import learn_request_t, learned_model_t, learner_status_t
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--lcm-url", default=os.environ.get("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0"))
-    ap.add_argument("--key-file", default=os.environ.get("MEMTIRL_KEY_FILE"))
-    ap.add_argument("--no-auth", action="store_true")
-    ap.add_argument("--method", default="memtirl")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--max-clusters", type=int, default=0)
-    ap.add_argument("--timeout", type=float, default=120.0)
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[1],
+        epilog="channels: LEARNER_STATUS, LEARNED_MODEL (in), LEARN_REQUEST (out)\n"
+               "exit codes (README \"Exit codes\"): 0 model OK, 1 model failed or cancelled, 64 usage,\n"
+               "66 key file unreadable, 69 LCM unavailable, 75 timeout, 130 SIGINT",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--lcm-url", default=os.environ.get("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0"),
+                    help="LCM URL with ttl=0 (default $LCM_DEFAULT_URL or udpm://239.255.76.67:7667?ttl=0)")
+    ap.add_argument("--key-file", default=os.environ.get("MEMTIRL_KEY_FILE"),
+                    help="bus key (default $MEMTIRL_KEY_FILE); created by build/bin/memtirl-bus-key FILE")
+    ap.add_argument("--no-auth", action="store_true", help="unsigned messages both ways (debugging only)")
+    ap.add_argument("--method", default="memtirl", help="memtirl, emmlirl, dpmbirl or maxent (default memtirl)")
+    ap.add_argument("--seed", type=int, default=1, help="seed of the run (default 1)")
+    ap.add_argument("--max-clusters", type=int, default=0, help="0 = the method's default")
+    ap.add_argument("--timeout", type=float, default=120.0, help="seconds to wait for the model (default 120)")
     try:
         a = ap.parse_args()
     except SystemExit as e:

@@ -16,7 +16,7 @@ endif()
 
 set(py_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "MEMTIRL_BUS_AUTH_TOOL=$<TARGET_FILE:bus_auth_tool>"
            "MEMTIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PYTHONDONTWRITEBYTECODE=1")
-foreach(suite core learn bus bridge)
+foreach(suite core learn bus bridge examples)
   add_test(NAME python.${suite}
     COMMAND ${venv_python} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.py)
   set_tests_properties(python.${suite} PROPERTIES LABELS unit ENVIRONMENT "${py_env}" TIMEOUT 120)

@@ -62,13 +62,12 @@ def test_matches_imitation_recurrences_in_numpy():
     check_equal(env, *numpy_mce(env, env.reward_matrix))
 
 
-def test_matches_imitation_mce_on_seals():
-    mce = pytest.importorskip(
-        "imitation.algorithms.mce_irl",
-        reason="imitation not installed: `build/venv/bin/pip install imitation` (or .venv; pulls torch, ~6 GB)")
+def seals_envs():
+    seals = pytest.importorskip("seals", reason="seals not installed: .venv/bin/pip install seals")
     from seals import base_envs
     from seals.diagnostics import random_trans
 
+    del seals
     envs = [random_trans.RandomTransitionEnv(n_states=60, n_actions=4, branch_factor=5, horizon=20,
                                              random_obs=True, obs_dim=6, generator_seed=s) for s in (1, 2)]
     rng = np.random.default_rng(0)
@@ -77,6 +76,24 @@ def test_matches_imitation_mce_on_seals():
         horizon=9, initial_state_dist=rng.dirichlet(np.ones(30))))
     for env in envs:
         env.transition_matrix = bridge.normalized_transitions(env)  # seals' rows are float32
+    return envs
+
+
+def test_seals_envs_match_the_recurrences_and_convert_back():
+    for env in seals_envs():
+        check_equal(env, *numpy_mce(env, env.reward_matrix))
+        mdp, theta = bridge.from_seals(env, features="observation" if hasattr(env, "observation_matrix") else "onehot")
+        back = bridge.to_seals(mdp, bridge.state_reward(mdp, theta))
+        np.testing.assert_allclose(back.reward_matrix, env.reward_matrix, atol=1e-9)
+        np.testing.assert_allclose(back.transition_matrix, env.transition_matrix, atol=0)
+
+
+def test_matches_imitation_mce_on_seals():
+    mce = pytest.importorskip(
+        "imitation.algorithms.mce_irl",
+        reason="imitation not installed: .venv/bin/pip install imitation (pulls torch, about 6 GB)")
+    envs = seals_envs()
+    for env in envs:
         V, _, pi = mce.mce_partition_fh(env)
         _, Dcum = mce.mce_occupancy_measures(env, pi=pi)
         check_equal(env, V, pi, Dcum)
