@@ -105,11 +105,67 @@ void bind_result_types(py::module_ &m)
         .def_readonly("policy", &PyFiniteHorizon::policy, "T x S, row k-1 = greedy action with k steps to go");
 }
 
+/** Hard (optimal) values and policies. */
+void bind_hard_solvers(py::module_ &m)
+{
+    m.def("value_iteration",
+          [](const TabularMdp &mdp, Eigen::VectorXd theta, double tolerance, int max_iterations) {
+              Expected<ValueFunction> r = [&] {
+                  py::gil_scoped_release nogil;
+                  return learner::value_iteration(mdp, theta, tolerance, max_iterations);
+              }();
+              return value_function(take(std::move(r)));
+          },
+          py::arg("mdp"), py::arg("theta"), py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 1000000,
+          "Discounted hard value iteration (mdp.discount < 1).");
+    m.def("optimal_policy",
+          [](const TabularMdp &mdp, Eigen::VectorXd theta) {
+              Expected<ValueFunction> r = [&] {
+                  py::gil_scoped_release nogil;
+                  return learner::optimal_policy(mdp, theta);
+              }();
+              return value_function(take(std::move(r)));
+          },
+          py::arg("mdp"), py::arg("theta"),
+          "The optimal deterministic policy with exact values (value then policy iteration, UMFPACK);\n"
+          "with mdp.discount = 1, backward induction over mdp.horizon (first step's policy).");
+    m.def("finite_horizon_optimal",
+          [](const TabularMdp &mdp, Eigen::VectorXd theta, std::optional<int> steps, double discount) {
+              int T = steps_or_horizon(steps, mdp);
+              Expected<FiniteHorizonSolution> r = [&] {
+                  py::gil_scoped_release nogil;
+                  return learner::finite_horizon_optimal(mdp, theta, T, discount);
+              }();
+              FiniteHorizonSolution s = take(std::move(r));
+              py::array_t<int32_t> pol({static_cast<py::ssize_t>(T), static_cast<py::ssize_t>(mdp.num_states)});
+              auto w = pol.mutable_unchecked<2>();
+              for (int k = 0; k < T; ++k)
+                  for (int st = 0; st < mdp.num_states; ++st)
+                      w(k, st) = s.policy[k][st];
+              return PyFiniteHorizon{to_numpy(std::move(s.V)), to_numpy(std::move(s.Q)), std::move(pol)};
+          },
+          py::arg("mdp"), py::arg("theta"), py::arg("steps") = py::none(), py::arg("discount") = 1.0,
+          "Backward induction over `steps` steps (default mdp.horizon).");
+    m.def("evaluate_policy",
+          [](const TabularMdp &mdp, Eigen::VectorXd theta,
+             py::array_t<int64_t, py::array::c_style | py::array::forcecast> policy) {
+              Policy p = policy_from(policy, mdp);
+              Expected<Eigen::VectorXd> r = [&] {
+                  py::gil_scoped_release nogil;
+                  return learner::evaluate_policy(mdp, theta, p);
+              }();
+              return to_numpy(take(std::move(r)));
+          },
+          py::arg("mdp"), py::arg("theta"), py::arg("policy"),
+          "Exact value of a deterministic policy (one action per state) by a sparse LU solve.");
+}
+
 } // namespace
 
 void bind_solvers(py::module_ &m)
 {
     bind_result_types(m);
+    bind_hard_solvers(m);
     m.def("row_rewards", [](const TabularMdp &mdp, Eigen::VectorXd theta) {
         check(check_theta(mdp, theta));
         return to_numpy(row_rewards(mdp, theta));
@@ -181,56 +237,6 @@ void bind_solvers(py::module_ &m)
           py::arg("start") = py::none(),
           "One MaxEnt pass: finite-horizon soft value iteration, then the forward pass of its policy.\n"
           "Returns (SoftValue, Visitation).");
-    m.def("value_iteration",
-          [](const TabularMdp &mdp, Eigen::VectorXd theta, double tolerance, int max_iterations) {
-              Expected<ValueFunction> r = [&] {
-                  py::gil_scoped_release nogil;
-                  return learner::value_iteration(mdp, theta, tolerance, max_iterations);
-              }();
-              return value_function(take(std::move(r)));
-          },
-          py::arg("mdp"), py::arg("theta"), py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 1000000,
-          "Discounted hard value iteration (mdp.discount < 1).");
-    m.def("optimal_policy",
-          [](const TabularMdp &mdp, Eigen::VectorXd theta) {
-              Expected<ValueFunction> r = [&] {
-                  py::gil_scoped_release nogil;
-                  return learner::optimal_policy(mdp, theta);
-              }();
-              return value_function(take(std::move(r)));
-          },
-          py::arg("mdp"), py::arg("theta"),
-          "The optimal deterministic policy with exact values (value then policy iteration, UMFPACK);\n"
-          "with mdp.discount = 1, backward induction over mdp.horizon (first step's policy).");
-    m.def("finite_horizon_optimal",
-          [](const TabularMdp &mdp, Eigen::VectorXd theta, std::optional<int> steps, double discount) {
-              int T = steps_or_horizon(steps, mdp);
-              Expected<FiniteHorizonSolution> r = [&] {
-                  py::gil_scoped_release nogil;
-                  return learner::finite_horizon_optimal(mdp, theta, T, discount);
-              }();
-              FiniteHorizonSolution s = take(std::move(r));
-              py::array_t<int32_t> pol({static_cast<py::ssize_t>(T), static_cast<py::ssize_t>(mdp.num_states)});
-              auto w = pol.mutable_unchecked<2>();
-              for (int k = 0; k < T; ++k)
-                  for (int st = 0; st < mdp.num_states; ++st)
-                      w(k, st) = s.policy[k][st];
-              return PyFiniteHorizon{to_numpy(std::move(s.V)), to_numpy(std::move(s.Q)), std::move(pol)};
-          },
-          py::arg("mdp"), py::arg("theta"), py::arg("steps") = py::none(), py::arg("discount") = 1.0,
-          "Backward induction over `steps` steps (default mdp.horizon).");
-    m.def("evaluate_policy",
-          [](const TabularMdp &mdp, Eigen::VectorXd theta,
-             py::array_t<int64_t, py::array::c_style | py::array::forcecast> policy) {
-              Policy p = policy_from(policy, mdp);
-              Expected<Eigen::VectorXd> r = [&] {
-                  py::gil_scoped_release nogil;
-                  return learner::evaluate_policy(mdp, theta, p);
-              }();
-              return to_numpy(take(std::move(r)));
-          },
-          py::arg("mdp"), py::arg("theta"), py::arg("policy"),
-          "Exact value of a deterministic policy (one action per state) by a sparse LU solve.");
     m.def("maxent_expected_features",
           [](const TabularMdp &mdp, Eigen::VectorXd theta, std::optional<int> steps,
              std::optional<Eigen::VectorXd> start) {
