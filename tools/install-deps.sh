@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package that memtirl's build, tests, launch script
-# and lcm-spy need. Idempotent: when all are present it changes nothing and
-# does not touch the network. Needs root (or sudo) only when something is missing.
+# and lcm-spy need, then the Python tests' venv (.venv, tools/python-venv.sh,
+# pip from PyPI). Idempotent: when all packages are present and the venv is
+# complete it changes nothing and does not touch the network. Needs root (or
+# sudo) only when a Debian package is missing.
 set -euo pipefail
 
 PACKAGES=(
