@@ -47,7 +47,8 @@ pybind11_add_module(memtirl_python_core MODULE NO_EXTRAS
   src/bind_metrics.cpp src/bind_problem.cpp src/bind_wire.cpp)
 set_target_properties(memtirl_python_core PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${pkg})
-target_link_libraries(memtirl_python_core PRIVATE memtirl_learner memtirl_problem memtirl_lcmtypes_wire)
+target_link_libraries(memtirl_python_core PRIVATE memtirl_learner memtirl_problem memtirl_lcmtypes_wire
+                                                  memtirl_bus)
 
 # Pure-Python modules, copied at build time (edit them in the source tree).
 set(py_sources __init__.py _core.pyi py.typed dense.py bus.py bridge.py msg/__init__.py)

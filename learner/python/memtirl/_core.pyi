@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Cancelled', 'FeatureSupport', 'FiniteHorizonSolution', 'GarnetParams', 'GridworldParams', 'HighwayParams', 'Ile', 'LearnResult', 'MatchedIle', 'ObjectworldParams', 'Problem', 'Progress', 'SoftValue', 'SolverError', 'TabularMdp', 'Trajectory', 'ValueFunction', 'Visitation', 'adjusted_rand_index', 'count_clusters', 'empirical_feature_counts', 'evaluate_policy', 'expected_value_difference', 'expert_policy', 'feature_counts', 'finite_horizon_optimal', 'forward_visitation', 'inverse_learning_error', 'learn', 'load_mdp', 'load_trajectories', 'make_garnet', 'make_gridworld', 'make_highway', 'make_objectworld', 'matched_inverse_learning_error', 'maxent_expected_features', 'mean_inverse_learning_error', 'method_description', 'method_names', 'normalized_mutual_information', 'onion_mdp', 'optimal_policy', 'pairwise_f_score', 'reachable_states', 'row_rewards', 'sample_demonstrations', 'save_trajectories', 'soft_occupancy', 'soft_value_iteration', 'soft_value_iteration_discounted', 'validate_trajectories', 'value_iteration', 'wire_check', 'wire_type_names']
+__all__: list[str] = ['BusLocalFilter', 'Cancelled', 'FeatureSupport', 'FiniteHorizonSolution', 'GarnetParams', 'GridworldParams', 'HighwayParams', 'Ile', 'LearnResult', 'MatchedIle', 'ObjectworldParams', 'Problem', 'Progress', 'SoftValue', 'SolverError', 'TabularMdp', 'Trajectory', 'ValueFunction', 'Visitation', 'adjusted_rand_index', 'bus_local_only', 'bus_url_check', 'count_clusters', 'empirical_feature_counts', 'evaluate_policy', 'expected_value_difference', 'expert_policy', 'feature_counts', 'finite_horizon_optimal', 'forward_visitation', 'inverse_learning_error', 'learn', 'load_mdp', 'load_trajectories', 'make_garnet', 'make_gridworld', 'make_highway', 'make_objectworld', 'matched_inverse_learning_error', 'maxent_expected_features', 'mean_inverse_learning_error', 'method_description', 'method_names', 'normalized_mutual_information', 'onion_mdp', 'optimal_policy', 'pairwise_f_score', 'reachable_states', 'row_rewards', 'sample_demonstrations', 'save_trajectories', 'soft_occupancy', 'soft_value_iteration', 'soft_value_iteration_discounted', 'validate_trajectories', 'value_iteration', 'wire_check', 'wire_type_names']
 class TabularMdp:
     """
     A tabular MDP with sparse
@@ -669,9 +669,30 @@ class GarnetParams:
     @states.setter
     def states(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+class BusLocalFilter:
+    """
+    The local-only socket filter of docs/security.md.
+    """
+    @property
+    def dropped(self) -> int:
+        """
+        datagrams dropped since the filter was attached (also buffer overflows)
+        """
+    @property
+    def num_sockets(self) -> int:
+        ...
 def adjusted_rand_index(truth: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], predicted: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> float:
     """
     Adjusted Rand index (Hubert & Arabie).
+    """
+def bus_local_only(url: str) -> BusLocalFilter:
+    """
+    Attaches the kernel filter that drops datagrams from other hosts to this process's LCM
+    receive socket(s) of `url` (call after the first subscribe).
+    """
+def bus_url_check(url: str, multi_host: bool = False) -> None:
+    """
+    Raises ValueError for a udpm URL whose ttl is above 0 (unless multi_host) or not a number.
     """
 def count_clusters(assignment: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> int:
     """

@@ -191,17 +191,26 @@ class Verifier:
 class Bus:
     """An lcm.LCM whose publish signs and whose subscriptions verify.
 
+    Like the C processes it refuses a URL with ttl above 0 unless multi_host,
+    and after the first subscription attaches the kernel filter that drops
+    datagrams from other hosts (memtirl.bus_local_only).
+
     subscribe(channel, msg_type, handler) calls handler(channel, message) for
     each message that is authentic, fresh and passes the type's wire check;
     refusals are counted in .refused by reason. With key=None (--no-auth) it
     publishes bare encodings and strips a trailer when one is present.
     """
 
-    def __init__(self, url: str, key: Optional[bytes], *, max_age_us: int = DEFAULT_MAX_AGE_US):
+    def __init__(self, url: str, key: Optional[bytes], *, max_age_us: int = DEFAULT_MAX_AGE_US,
+                 multi_host: bool = False):
         import lcm  # PyPI package `lcm`
 
-        if "ttl=" in url and "ttl=0" not in url:
-            raise ValueError(f"{url}: memtirl traffic stays on this machine (ttl=0)")
+        from . import _core
+
+        _core.bus_url_check(url, multi_host)
+        self.url = url
+        self.multi_host = multi_host
+        self.local_filter = None
         self.lcm = lcm.LCM(url)
         self.signer = Signer(key) if key else None
         self.verifier = Verifier(key, max_age_us) if key else None
@@ -232,7 +241,12 @@ class Bus:
                 return
             handler(ch, msg_type.decode(payload))
 
-        return self.lcm.subscribe(channel, on_raw)
+        sub = self.lcm.subscribe(channel, on_raw)
+        # LCM creates its receive socket with the first subscription: only
+        # then can the local-only filter be attached (docs/security.md).
+        if self.local_filter is None and not self.multi_host and self.url.startswith("udpm://"):
+            self.local_filter = _core.bus_local_only(self.url)
+        return sub
 
     def handle(self, timeout_s: float) -> bool:
         """Waits up to timeout_s for one message (poll on LCM's fd, no busy wait)."""

@@ -3,7 +3,10 @@
 // and maxima before LCM's generated Python decoder sees it, like C and C++.
 #include "common.hpp"
 
+#include <memory>
+
 extern "C" {
+#include "memtirl/bus_local.h"
 #include "memtirl/wire_check.h"
 }
 
@@ -26,6 +29,29 @@ void bind_wire(py::module_ &m)
           py::arg("type_name"), py::arg("data"),
           "Checks an LCM encoding (trailer already stripped) against type `type_name` (\"learner_status_t\"\n"
           "or \"memtirl.learner_status_t\"): returns (\"ok\", \"\") or (reason, message naming field and byte).");
+    m.def("bus_url_check",
+          [](const std::string &url, bool multi_host) {
+              char err[256] = "";
+              if (memtirl_bus_url_check(url.c_str(), multi_host ? 1 : 0, err, sizeof err) != 0)
+                  throw py::value_error(err);
+          },
+          py::arg("url"), py::arg("multi_host") = false,
+          "Raises ValueError for a udpm URL whose ttl is above 0 (unless multi_host) or not a number.");
+    py::class_<memtirl_bus_local_t>(m, "BusLocalFilter", "The local-only socket filter of docs/security.md.")
+        .def_readonly("num_sockets", &memtirl_bus_local_t::nfds)
+        .def_property_readonly("dropped", [](const memtirl_bus_local_t &l) { return memtirl_bus_local_dropped(&l); },
+                               "datagrams dropped since the filter was attached (also buffer overflows)");
+    m.def("bus_local_only",
+          [](const std::string &url) {
+              memtirl_bus_local_t l{};
+              char err[256] = "";
+              if (memtirl_bus_local_only(url.c_str(), &l, err, sizeof err) != 0)
+                  throw py::value_error(err);
+              return l;
+          },
+          py::arg("url"),
+          "Attaches the kernel filter that drops datagrams from other hosts to this process's LCM\n"
+          "receive socket(s) of `url` (call after the first subscribe).");
     m.def("wire_type_names", [] {
         std::vector<std::string> names;
         for (size_t i = 0; i < memtirl_wire_num_types; ++i)

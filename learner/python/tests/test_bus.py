@@ -104,3 +104,12 @@ def test_wire_checks_and_types():
     back = learned_model_t.decode(m.encode())
     assert list(back.behaviours[0].weights) == [0.5, -0.5] and back.behaviours[0].name == "pip"
     assert memtirl.wire_check("learned_model_t", m.encode())[0] == "ok"
+
+
+def test_bus_url_rules_and_local_filter(key_file):
+    with pytest.raises(ValueError, match="ttl"):
+        bus.Bus("udpm://239.255.76.67:7683?ttl=1", bus.load_key(key_file))
+    b = bus.Bus("udpm://239.255.76.67:7683?ttl=0", bus.load_key(key_file))
+    assert b.local_filter is None
+    b.subscribe("LEARNER_STATUS", learn_request_t, lambda c, m: None)
+    assert b.local_filter is not None and b.local_filter.num_sockets >= 1
