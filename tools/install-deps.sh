@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package that memtirl's build, tests, launch script
-# and lcm-spy need. Idempotent: when all are present it changes nothing and
-# does not touch the network. Needs root (or sudo) only when something is missing.
+# and lcm-spy need, then the Python tests' venv (.venv, tools/python-venv.sh,
+# pip from PyPI). Idempotent: when all packages are present and the venv is
+# complete it changes nothing and does not touch the network. Needs root (or
+# sudo) only when a Debian package is missing.
 set -euo pipefail
 
 PACKAGES=(
@@ -12,7 +14,7 @@ PACKAGES=(
   default-jdk-headless libjchart2d-java
   xvfb octovis gnuplot-nox
   libssl-dev zlib1g-dev
-  procps psmisc python3
+  procps psmisc python3 python3-venv python3-dev
   clang-14 libclang-rt-14-dev
 )
 
@@ -23,8 +25,12 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 
+# The Python package's tests run in a venv with pip packages from PyPI.
+python_venv() { bash "$(dirname "${BASH_SOURCE[0]}")/python-venv.sh"; }
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
+  python_venv
   exit 0
 fi
 
@@ -40,3 +46,4 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 echo "install-deps: done"
+python_venv
