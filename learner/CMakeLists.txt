@@ -15,7 +15,8 @@ set(MEMTIRL_LEARNER_SOURCES
   src/sampling.cpp
   src/experts.cpp
   src/causal_maxent.cpp
-  src/likelihood.cpp)
+  src/likelihood.cpp
+  src/vecmath.cpp)
 # Baseline methods (EM-MLIRL, DPM-BIRL) live in src/baselines/ when present.
 # MEMTIRL_LEARNER_BASELINES=OFF builds without them (the registry source sees
 # MEMTIRL_HAVE_BASELINES=0 and must then leave their entries out).

@@ -9,6 +9,7 @@
 #include "demo_set.hpp"
 #include "likelihood.hpp"
 #include "memtirl/learner/lbfgs.hpp"
+#include "vecmath.hpp"
 #include "method_factories.hpp"
 
 extern "C" {
@@ -94,16 +95,22 @@ public:
         const double log_eps = -softplus(-eta), log_keep = -softplus(eta);
         const int N = causal_.num_demos();
         ll_.resize(N);
+        // log p~_t = max(a, b) + log(1 + u), u = exp(-|a - b|), and
+        // g_t = exp(a - log p~_t) = 1 / (1 + u) or u / (1 + u): one vector
+        // exp and one vector log per demonstration.
         for (int i = 0; i < N; ++i) {
             Eigen::VectorXd lp = causal_.step_log_policy(i);
-            g_[i].resize(lp.size());
+            const int T = static_cast<int>(lp.size());
+            Eigen::ArrayXd a = log_keep + lp.array(), b = log_eps - log_n_[i].array();
+            Eigen::ArrayXd u = -(a - b).abs(), l1(T);
+            vecmath::exp(u.data(), u.data(), T);
+            l1 = 1.0 + u;
+            vecmath::log(l1.data(), l1.data(), T);
+            g_[i].resize(T);
             double acc = 0.0;
-            for (int t = 0; t < lp.size(); ++t) {
-                double a = log_keep + lp(t), b = log_eps - log_n_[i](t);
-                double m = std::max(a, b);
-                double lt = m + std::log(std::exp(a - m) + std::exp(b - m));
-                g_[i](t) = std::exp(a - lt);
-                acc += lt;
+            for (int t = 0; t < T; ++t) {
+                g_[i](t) = (a(t) >= b(t) ? 1.0 : u(t)) / (1.0 + u(t));
+                acc += std::max(a(t), b(t)) + l1(t);
             }
             ll_(i) = acc;
         }

@@ -76,10 +76,20 @@ private:
     std::vector<std::vector<int>> rows_;  ///< per demo, row of each step
     Eigen::MatrixXd log_pi_;              ///< rows x (K+1), column k = log pi^k
     Eigen::MatrixXd pi_;                  ///< rows x (K+1), column k = pi^k
-    Eigen::MatrixXd counts_;              ///< rows x (K+1) scratch
-    Eigen::VectorXd adj_q_, adj_v_, state_count_;
+    // The demonstrations' distinct (steps-to-go, row) cells, sorted by k then
+    // row: cell_begin_[k] .. cell_begin_[k+1] are those of k; cell_of_[i][t]
+    // is the cell of step t of demo i. The reverse pass touches only these
+    // instead of a dense rows x (K+1) count table.
+    std::vector<int> cell_begin_, cell_row_;
+    std::vector<std::vector<int>> cell_of_;
+    std::vector<double> cell_count_;      ///< weight per cell, scratch
+    std::vector<int> multi_states_;       ///< states with two or more rows
+    Eigen::SparseMatrix<double, Eigen::ColMajor, int> pt_; ///< P by columns (gather for P^T)
+    Eigen::VectorXd adj_q_, adj_v_, state_count_, total_;
+    Eigen::VectorXd q_, mx_, acc_, la_;   ///< backward scratch
 
-    Eigen::VectorXd reverse_pass(); ///< gradient from counts_
+    void index_cells();
+    Eigen::VectorXd reverse_pass(); ///< gradient from cell_count_
 
 };
 
