@@ -16,7 +16,8 @@ set(MEMTIRL_LEARNER_SOURCES
   src/experts.cpp
   src/causal_maxent.cpp
   src/likelihood.cpp
-  src/vecmath.cpp)
+  src/vecmath.cpp
+  src/policy_eval.cpp)
 # Baseline methods (EM-MLIRL, DPM-BIRL) live in src/baselines/ when present.
 # MEMTIRL_LEARNER_BASELINES=OFF builds without them (the registry source sees
 # MEMTIRL_HAVE_BASELINES=0 and must then leave their entries out).

@@ -7,7 +7,8 @@
 #include <limits>
 
 #include <Eigen/SparseCore>
-#include <Eigen/UmfPackSupport>
+
+#include "policy_eval.hpp"
 
 namespace memtirl::learner {
 
@@ -195,14 +196,8 @@ Expected<Eigen::VectorXd> evaluate_policy(const TabularMdp &mdp, const Eigen::Ve
     }
     Eigen::SparseMatrix<double> A(mdp.num_states, mdp.num_states);
     A.setFromTriplets(trip.begin(), trip.end()); // sums the diagonal with self-loops
-    Eigen::UmfPackLU<Eigen::SparseMatrix<double>> lu;
-    lu.compute(A);
-    if (lu.info() != Eigen::Success)
-        return Status::error(ErrorCode::kNumerical, "UMFPACK could not factorise I - gamma P_pi");
-    Eigen::VectorXd V = lu.solve(rhs);
-    if (lu.info() != Eigen::Success || !V.allFinite())
-        return Status::error(ErrorCode::kNumerical, "UMFPACK solve failed");
-    return V;
+    A.makeCompressed();
+    return detail::solve_policy_system(A, rhs);
 }
 
 Expected<ValueFunction> optimal_policy(const TabularMdp &mdp, const Eigen::VectorXd &theta)
