@@ -23,7 +23,7 @@ struct PolicySolveInfo {
 /** Solves A V = b for A = I - gamma P_pi (column-major, compressed, an
  *  M-matrix with row sums >= 1 - gamma). kAuto: sparse LU (UMFPACK) while
  *  its estimated cost stays within a small multiple of nnz(A), else BiCGSTAB
- *  with an incomplete-LU preconditioner to the residual
+ *  with a Jacobi preconditioner to the residual
  *  max|b - A V| <= 1e-13 (max|b| + max|V|), falling back to LU if that is not
  *  reached. kLu / kKrylov force one (tests; kKrylov still falls back). */
 Expected<Eigen::VectorXd> solve_policy_system(const Eigen::SparseMatrix<double> &A, const Eigen::VectorXd &b,

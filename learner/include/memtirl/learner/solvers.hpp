@@ -64,7 +64,11 @@ Expected<ValueFunction> value_iteration(const TabularMdp &mdp, const Eigen::Vect
                                         double tolerance = 1e-10, int max_iterations = 1000000);
 
 /** Exact value of a deterministic policy under theta: solves
- *  (I - gamma P_pi) V = r_pi by sparse LU (UMFPACK). With mdp.discount = 1 the
+ *  (I - gamma P_pi) V = r_pi by sparse LU (UMFPACK) while UMFPACK's symbolic
+ *  flop estimate stays within 2e7 + 2000 nnz, else by BiCGSTAB (Jacobi
+ *  preconditioner) to max|r_pi - (I - gamma P_pi) V| <= 1e-13 (max|r_pi| +
+ *  max|V|), falling back to LU if that residual is not reached (so V is within
+ *  that residual / (1 - gamma) of the exact value). With mdp.discount = 1 the
  *  value is the undiscounted sum over mdp.horizon steps of the stationary policy. */
 Expected<Eigen::VectorXd> evaluate_policy(const TabularMdp &mdp, const Eigen::VectorXd &theta,
                                           const Policy &policy);
