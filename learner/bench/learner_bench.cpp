@@ -221,12 +221,41 @@ void bench_bandwidth(int S, int reps, int window)
     std::fflush(stdout);
 }
 
+// The pass the issue-18 comparison with imitation's mce_partition_fh +
+// mce_occupancy_measures times: finite-horizon soft VI (50 steps) and the
+// forward occupancy from the start distribution, on random MDPs of 8 actions,
+// 3 successors anywhere, 8 features. Median CPU time of reps x batch passes.
+void bench_soft_pass(const std::vector<int> &sizes, int reps)
+{
+    for (int S : sizes) {
+        TabularMdp m = synthetic(S, 8, 3, 8, 0, 17);
+        Eigen::VectorXd theta = Eigen::VectorXd::LinSpaced(8, -0.5, 0.5);
+        const int batch = std::max(1, 200000 / S);
+        std::vector<double> t;
+        double sink = 0.0;
+        for (int rep = 0; rep < reps; ++rep) {
+            double t0 = cpu_seconds();
+            for (int b = 0; b < batch; ++b) {
+                Expected<SoftValueResult> sv = soft_value_iteration(m, theta, 50, 1.0);
+                Expected<Visitation> vis = forward_visitation(m, sv->log_policy, m.start, 50);
+                sink += vis->features(0);
+            }
+            t.push_back((cpu_seconds() - t0) / batch);
+        }
+        std::printf("soft VI + occupancy, %d states x 8 actions x 3 successors anywhere, 50 steps: "
+                    "median %.3f ms CPU per pass (%d x %d passes)%s\n",
+                    S, 1e3 * median(t), reps, batch, sink == 12345 ? " " : "");
+        std::fflush(stdout);
+    }
+}
+
 } // namespace
 
 int main(int argc, char **argv)
 {
     int states = 1000000, reps = 5, window = 1024;
-    bool large = true;
+    bool large = true, only_soft = false;
+    std::vector<int> soft_sizes;
     const char *prog = "memtirl_learner_bench";
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
@@ -238,16 +267,39 @@ int main(int argc, char **argv)
             if (mt_opt_int(prog, "--window", argv[++i], 0, 100000000, &window) != 0) return MT_EXIT_USAGE;
         } else if (a == "--no-large")
             large = false;
+        else if (a == "--soft-sizes" && i + 1 < argc) {
+            // Comma-separated state counts for bench_soft_pass.
+            std::string list = argv[++i];
+            size_t pos = 0;
+            while (pos <= list.size()) {
+                size_t end = list.find(',', pos);
+                std::string item = list.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+                int v;
+                if (mt_opt_int(prog, "--soft-sizes", item.c_str(), 10, 10000000, &v) != 0)
+                    return MT_EXIT_USAGE;
+                soft_sizes.push_back(v);
+                if (end == std::string::npos)
+                    break;
+                pos = end + 1;
+            }
+        } else if (a == "--only-soft")
+            only_soft = true;
         else {
             std::fprintf(stderr,
                          "usage: memtirl_learner_bench [--states S] [--repeats R] [--window W] [--no-large]\n"
+                         "                             [--soft-sizes S1,S2,...] [--only-soft]\n"
                          "prints medians of ME-MTIRL (64 demos), the causal pass, and the soft-VI\n"
                          "bandwidth on a synthetic MDP of S states (default 1000000; successors within\n"
-                         "+-W states, default 1024, 0 = anywhere) vs memcpy\n"
+                         "+-W states, default 1024, 0 = anywhere) vs memcpy; with --soft-sizes also\n"
+                         "soft VI + forward occupancy (50 steps) on random MDPs of those sizes;\n"
+                         "--only-soft runs only that\n"
                          "exit codes: 0 ok, 64 bad option. " MT_EXIT_SEE_README "\n");
             return MT_EXIT_USAGE;
         }
     }
+    bench_soft_pass(soft_sizes, reps);
+    if (only_soft)
+        return 0;
     bench_memtirl(reps);
     std::fflush(stdout);
     bench_causal_pass(reps);

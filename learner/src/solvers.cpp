@@ -9,6 +9,7 @@
 #include <Eigen/SparseCore>
 
 #include "policy_eval.hpp"
+#include "vecmath.hpp"
 
 namespace memtirl::learner {
 
@@ -278,22 +279,48 @@ Expected<std::vector<int8_t>> policy_table(const TabularMdp &mdp, const Policy &
 namespace {
 
 // V(s) = log sum_{r in s} exp Q(r); log_pi(r) = Q(r) - V(s). Absorbing states keep 0.
+// One vector exp over all rows and one vector log over all states (vecmath);
+// @p e (rows) and @p acc (S) are scratch.
 void soft_max_rows(const TabularMdp &mdp, const Eigen::VectorXd &Q, Eigen::Ref<Eigen::VectorXd> V,
-                   Eigen::Ref<Eigen::VectorXd> log_pi)
+                   Eigen::Ref<Eigen::VectorXd> log_pi, Eigen::VectorXd &e, Eigen::VectorXd &acc)
 {
-    for (int s = 0; s < mdp.num_states; ++s) {
-        int b = mdp.state_row_begin[s], e = mdp.state_row_begin[s + 1];
-        if (b == e) {
+    const int S = mdp.num_states, R = mdp.num_rows();
+    const int *rb = mdp.state_row_begin.data();
+    e.resize(R);
+    acc.resize(S);
+    for (int s = 0; s < S; ++s) {
+        const int b = rb[s], en = rb[s + 1];
+        if (b == en) {
             V(s) = 0.0;
+            acc(s) = 1.0;
             continue;
         }
-        double m = Q.segment(b, e - b).maxCoeff();
-        double acc = 0.0;
-        for (int r = b; r < e; ++r)
-            acc += std::exp(Q(r) - m);
-        V(s) = m + std::log(acc);
-        for (int r = b; r < e; ++r)
-            log_pi(r) = Q(r) - V(s);
+        double m = Q(b);
+        for (int r = b + 1; r < en; ++r)
+            m = std::max(m, Q(r));
+        V(s) = m;
+        for (int r = b; r < en; ++r)
+            log_pi(r) = Q(r) - m;
+    }
+    vecmath::exp(log_pi.data(), e.data(), R);
+    for (int s = 0; s < S; ++s) {
+        const int b = rb[s], en = rb[s + 1];
+        if (b == en)
+            continue;
+        double a = 0.0;
+        for (int r = b; r < en; ++r)
+            a += e(r);
+        acc(s) = a;
+    }
+    vecmath::log(acc.data(), acc.data(), S);
+    for (int s = 0; s < S; ++s) {
+        const int b = rb[s], en = rb[s + 1];
+        if (b == en)
+            continue;
+        const double la = acc(s);
+        V(s) += la;
+        for (int r = b; r < en; ++r)
+            log_pi(r) -= la;
     }
 }
 
@@ -313,10 +340,10 @@ Expected<SoftValueResult> soft_value_iteration(const TabularMdp &mdp, const Eige
     SoftValueResult out;
     out.V.setZero(mdp.num_states, steps + 1);
     out.log_policy.setZero(mdp.num_rows(), steps);
-    Eigen::VectorXd Q(mdp.num_rows());
+    Eigen::VectorXd Q(mdp.num_rows()), e, acc;
     for (int t = steps - 1; t >= 0; --t) {
         Q.noalias() = rbar + discount * (mdp.P * out.V.col(t + 1));
-        soft_max_rows(mdp, Q, out.V.col(t), out.log_policy.col(t));
+        soft_max_rows(mdp, Q, out.V.col(t), out.log_policy.col(t), e, acc);
     }
     if (!out.V.allFinite())
         return Status::error(ErrorCode::kNumerical, "soft value iteration overflowed");
@@ -337,10 +364,10 @@ Expected<SoftValueResult> soft_value_iteration_discounted(const TabularMdp &mdp,
     SoftValueResult out;
     out.V.setZero(mdp.num_states, 1);
     out.log_policy.setZero(mdp.num_rows(), 1);
-    Eigen::VectorXd Q(mdp.num_rows()), Vn(mdp.num_states);
+    Eigen::VectorXd Q(mdp.num_rows()), Vn(mdp.num_states), e, acc;
     for (out.iterations = 1; out.iterations <= max_iterations; ++out.iterations) {
         Q.noalias() = rbar + mdp.discount * (mdp.P * out.V.col(0));
-        soft_max_rows(mdp, Q, Vn, out.log_policy.col(0));
+        soft_max_rows(mdp, Q, Vn, out.log_policy.col(0), e, acc);
         out.residual = (Vn - out.V.col(0)).lpNorm<Eigen::Infinity>();
         out.V.col(0) = Vn;
         if (!std::isfinite(out.residual))
@@ -368,8 +395,9 @@ Expected<Visitation> forward_visitation(const TabularMdp &mdp, const Eigen::Matr
     for (int t = 0; t < steps; ++t) {
         int c = log_policy.cols() == 1 ? 0 : t;
         v.state += d;
+        vecmath::exp(log_policy.col(c).data(), x.data(), mdp.num_rows());
         for (int r = 0; r < mdp.num_rows(); ++r)
-            x(r) = d(mdp.row_state[r]) * std::exp(log_policy(r, c));
+            x(r) *= d(mdp.row_state[r]);
         v.row += x;
         dn.noalias() = mdp.P.transpose() * x;
         for (int s = 0; s < mdp.num_states; ++s)
