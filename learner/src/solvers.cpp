@@ -392,6 +392,9 @@ Expected<Visitation> forward_visitation(const TabularMdp &mdp, const Eigen::Matr
     v.state.setZero(mdp.num_states);
     v.row.setZero(mdp.num_rows());
     Eigen::VectorXd d = start, x(mdp.num_rows()), dn(mdp.num_states);
+    const Eigen::SparseMatrix<double, Eigen::ColMajor, int> pt = mdp.P; // built in about one step's time
+    const int *t_outer = pt.outerIndexPtr(), *t_inner = pt.innerIndexPtr();
+    const double *t_val = pt.valuePtr();
     for (int t = 0; t < steps; ++t) {
         int c = log_policy.cols() == 1 ? 0 : t;
         v.state += d;
@@ -399,7 +402,14 @@ Expected<Visitation> forward_visitation(const TabularMdp &mdp, const Eigen::Matr
         for (int r = 0; r < mdp.num_rows(); ++r)
             x(r) *= d(mdp.row_state[r]);
         v.row += x;
-        dn.noalias() = mdp.P.transpose() * x;
+        // dn = P^T x as a gather over the transposed copy (a scatter would
+        // chain the updates of one next state through memory).
+        for (int s = 0; s < mdp.num_states; ++s) {
+            double a = 0.0;
+            for (int j = t_outer[s]; j < t_outer[s + 1]; ++j)
+                a += t_val[j] * x(t_inner[j]);
+            dn(s) = a;
+        }
         for (int s = 0; s < mdp.num_states; ++s)
             if (mdp.state_row_begin[s] == mdp.state_row_begin[s + 1])
                 dn(s) += d(s); // absorbing
