@@ -142,9 +142,18 @@ TEST(PolicyEvaluation, ForcedKrylovAgreesOnSmallProblems)
 
 TEST(PolicyEvaluation, OptimalPolicyOnRandomSuccessorsIsExactlyOptimal)
 {
-    TabularMdp m = random_mdp(1500, 6, 3, 0, 8, 0.99);
+    TabularMdp m = random_mdp(1000, 4, 3, 0, 8, 0.95);
     Expected<ValueFunction> opt = optimal_policy(m, kTheta);
     ASSERT_TRUE(opt);
+    {
+        // The policy's own system must take the Krylov path here.
+        Eigen::SparseMatrix<double> A0;
+        Eigen::VectorXd b0;
+        policy_system(m, opt->policy, A0, b0);
+        PolicySolveInfo info;
+        ASSERT_TRUE(detail::solve_policy_system(A0, b0, PolicySolver::kAuto, &info));
+        EXPECT_EQ(info.used, PolicySolver::kKrylov);
+    }
     // Its value by LU, and no action improves on it beyond the tie tolerance.
     Eigen::SparseMatrix<double> A;
     Eigen::VectorXd b;

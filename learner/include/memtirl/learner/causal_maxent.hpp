@@ -38,7 +38,9 @@ enum class LikelihoodModel {
 
 class CausalMaxEnt {
 public:
-    /** @p discount in (0, 1]: 1 is the undiscounted finite-horizon model. */
+    /** @p discount in (0, 1]: 1 is the undiscounted finite-horizon model.
+     *  Keeps a reference to @p mdp and a transposed copy of its P, so the MDP
+     *  must outlive the object and keep its transitions. */
     explicit CausalMaxEnt(const TabularMdp &mdp, double discount = 1.0);
 
     /** Validates and stores the demonstrations (their rows per step). */
