@@ -66,6 +66,7 @@ function(memtirl_add_lcmtypes name)
             "-DLCM_FILES=${lcm_files}" "-DEXPECTED=${wire_outputs}"
             -P ${PROJECT_SOURCE_DIR}/cmake/run_wire_gen.cmake
     DEPENDS ${lcm_files} ${PROJECT_SOURCE_DIR}/lcmtypes/gen_wire_checks.py
+            ${PROJECT_SOURCE_DIR}/lcmtypes/gen_wire_json.py
             ${PROJECT_SOURCE_DIR}/cmake/run_wire_gen.cmake
     COMMENT "gen_wire_checks.py: ${name} wire checks (C)"
     VERBATIM)
