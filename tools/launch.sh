@@ -22,6 +22,7 @@ experts="$here/config/experts.ini"
 eval_batches=3
 skip_build=0
 log_world=0
+render=0
 
 usage() {
   cat <<USAGE
@@ -47,6 +48,10 @@ options:
   --no-build        do not install packages or build; use the existing build folder
   --log-world       also record WORLD_STATE (large: it runs at the simulator's
                     fixed rate, many times real time at speed 0)
+  --render          record WORLD_STATE (as --log-world) and, after the run,
+                    draw it with memtirl-render: one MP4 per simulator run
+                    and the workspace map as PNG in DIR/render (the run
+                    itself is not slowed: rendering starts after it)
   --keep            leave the processes running for inspection when done
                     (Ctrl-C then stops them)
   -h, --help        this text
@@ -73,6 +78,7 @@ while [ $# -gt 0 ]; do
     --no-build) skip_build=1; shift ;;
     --keep) keep=1; shift ;;
     --log-world) log_world=1; shift ;;
+    --render) render=1; log_world=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch: unknown option '$1'" >&2; usage >&2; exit 64 ;;
   esac
@@ -308,8 +314,29 @@ awk -F, -v md="$out/table1.md" -v csv="$out/table1.csv" '
 echo
 say "sorting outcomes (mean over $seeds seed(s), $eval_batches batches of onions per behaviour):"
 cat "$out/table1.md"
+# The same table as a bar chart beside it (tools/table/table1-chart.gp).
+if gnuplot -e "csv='$out/table1.csv'; out='$out/table1'" "$here/tools/table/table1-chart.gp" >"$out/logs/table1-chart.log" 2>&1; then
+  say "saved $out/table1.png and $out/table1.pdf"
+else
+  say "the table1 bar chart failed (gnuplot; see $out/logs/table1-chart.log)"
+fi
 echo
 say "saved $out/table1.md and $out/table1.csv; LCM log $out/memtirl.lcmlog"
+
+# --render (memtirl-render, docs/render.md): after the run, so it costs the run nothing.
+if [ "$render" -eq 1 ]; then
+  # The processes stop first (unless --keep): the logger then stops appending
+  # idle world states and the simulator no longer competes for the CPU.
+  [ "$keep" -eq 1 ] || stop_all
+  say "rendering the recorded cell into $out/render (log: $out/logs/render.log)"
+  if "$bin/memtirl-render" --key-file "$out/bus.key" --out "$out/render" \
+       --octomap-png "$out/render/workspace.png" "$out/memtirl.lcmlog" >"$out/logs/render.log" 2>&1; then
+    sed 's/^/    /' "$out/logs/render.log"
+  else
+    say "memtirl-render failed (exit $?); last lines of $out/logs/render.log:"
+    tail -5 "$out/logs/render.log" | sed 's/^/    /' >&2
+  fi
+fi
 say "done in $(( $(date +%s) - t_start )) s"
 
 if [ "$keep" -eq 1 ]; then

@@ -4,7 +4,7 @@ add_executable(memtirl-solve memtirl_solve.cpp)
 target_link_libraries(memtirl-solve PRIVATE memtirl_learner memtirl_proc)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/memtirl_experiment.cpp)
-  add_executable(memtirl-experiment memtirl_experiment.cpp experiment.cpp)
+  add_executable(memtirl-experiment memtirl_experiment.cpp experiment.cpp figure.cpp)
   target_include_directories(memtirl-experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(memtirl-experiment PRIVATE memtirl_learner memtirl_proc Threads::Threads)
   target_compile_definitions(memtirl-experiment PRIVATE
@@ -26,6 +26,7 @@ if(MEMTIRL_BUILD_TESTS)
     COMMAND sh -c "set -e; d=$(mktemp -d); trap 'rm -rf $d' EXIT; \
       '$<TARGET_FILE:memtirl-experiment>' --methods memtirl,maxent --n 2,4 --seeds 2 --steps 20 --out $d --no-plot > $d/stdout; \
       head -1 $d/ile.csv | grep -qx 'method,n_demos,seed,ile,ile_pct,clusters,ari,seconds'; \
-      test $(wc -l < $d/ile.csv) -eq 9; grep -q memtirl $d/summary.txt; grep -q maxent $d/stdout")
+      test $(wc -l < $d/ile.csv) -eq 9; grep -q memtirl $d/summary.txt; grep -q maxent $d/stdout; \
+      grep -q 'title .ME-MTIRL.' $d/ile.gp; grep -q 'title .maxent.' $d/evd.gp; test $(grep -c '^[0-9]' $d/ile.dat) -eq 4")
   set_tests_properties(memtirl_experiment_small PROPERTIES LABELS unit)
 endif()

@@ -17,8 +17,11 @@
 #include <cstring>
 #include <sstream>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "experiment.hpp"
+#include "figure.hpp"
 
 extern "C" {
 #include "memtirl/onion_mdp.h"
@@ -73,7 +76,9 @@ void usage(FILE *out)
         "  --threads J        parallel runs (default 2; results do not depend on it)\n"
         "  --max-clusters D   upper bound on behaviours given to the methods (default 6)\n"
         "  --param M:KEY=VAL  method parameter (repeatable), e.g. memtirl:lambda=1\n"
-        "  --no-plot          skip gnuplot\n"
+        "  --no-plot          skip gnuplot (the .dat and .gp files are still written)\n"
+        "  --plot-axis A      y axis of the figures: linear (default) or symlog (asinh: linear\n"
+        "                     near 0, logarithmic far from it); 0 is always drawn as 0\n"
         "  -h, --help         this text\n"
         "\n"
         "outputs in DIR (docs/memtirl.md, section 5):\n"
@@ -86,8 +91,9 @@ void usage(FILE *out)
         "                     against the learned cluster holding most of its demonstrations),\n"
         "                     NMI, pairwise F-score, true behaviours, iterations, objective, error\n"
         "  summary.txt        the table printed on stdout (mean +- std per method and N)\n"
-        "  ile_summary.dat, ile.gp, ile.png   plot data, gnuplot script, figure (log y axis;\n"
-        "                     a mean of exactly 0 is drawn at the floor 1e-4)\n"
+        "  ile.dat, ile.gp, ile.png, ile.pdf  figure of the mean ILE over seeds +- one std\n"
+        "                     (whole bars) per method (paper names: ME-MTIRL, DPM-BIRL, EM-MLIRL)\n"
+        "                     and N, methods offset along x; evd.* the same for the EVD\n"
         "\n"
         "A progress line goes to stderr. Errors in input files name the file and line.\n"
         "exit codes: 0 success; 64 bad command line (also an unknown --expert model); 65 an input\n"
@@ -168,6 +174,7 @@ int main(int argc, char **argv)
     cfg.sizes = {2, 4, 8, 16, 32, 64, 128};
     std::string experts_path, out_dir = "experiment-out", start_name = "conveyor-empty-list";
     std::string mdp_path, expert_spec, demos_path, instances_path;
+    std::string plot_axis = "linear";
     bool experts_given = false, plot = true, start_given = false, steps_given = false, sizes_given = false;
     static const struct option longopts[] = {
         {"experts", required_argument, nullptr, 'e'}, {"methods", required_argument, nullptr, 'm'},
@@ -175,7 +182,7 @@ int main(int argc, char **argv)
         {"steps", required_argument, nullptr, 'T'},   {"out", required_argument, nullptr, 'o'},
         {"start", required_argument, nullptr, 'S'},   {"threads", required_argument, nullptr, 'j'},
         {"max-clusters", required_argument, nullptr, 'D'}, {"param", required_argument, nullptr, 'p'},
-        {"no-plot", no_argument, nullptr, 'P'},       {"help", no_argument, nullptr, 'h'},
+        {"no-plot", no_argument, nullptr, 'P'},       {"plot-axis", required_argument, nullptr, 'A'},       {"help", no_argument, nullptr, 'h'},
         {"mdp", required_argument, nullptr, 'M'},     {"expert", required_argument, nullptr, 'X'},
         {"demos", required_argument, nullptr, 'd'},   {"instances", required_argument, nullptr, 'I'},
         {"random-experts", required_argument, nullptr, 'R'}, {"save-demos", required_argument, nullptr, 'W'},
@@ -241,6 +248,11 @@ int main(int argc, char **argv)
             break;
         }
         case 'P': plot = false; break;
+        case 'A':
+            plot_axis = optarg;
+            if (plot_axis != "linear" && plot_axis != "symlog")
+                return bad("--plot-axis must be linear or symlog");
+            break;
         case 'h': usage(stdout); return MT_EXIT_OK;
         default: usage(stderr); return MT_EXIT_USAGE;
         }
@@ -463,9 +475,10 @@ int main(int argc, char **argv)
                   "ILE mean +- std", "ILE% mean +- std", "clusters", "=B runs", "ARI mean +- std", "seconds",
                   "EVD mean +- std", "matched ILE", "NMI", "F-score");
     tab << line;
-    std::string dat;
+    std::vector<memtirl::figure::Series> ile_fig, evd_fig;
     for (const std::string &m : cfg.methods) {
-        dat += "# " + m + "\n";
+        ile_fig.push_back({memtirl::figure::paper_name(m), {}, {}, {}, {}});
+        evd_fig.push_back(ile_fig.back());
         for (int n : cfg.sizes) {
             std::vector<double> ile, pct, cl, ari, sec, evd, mile, nmi, fs;
             int right = 0;
@@ -490,52 +503,48 @@ int main(int argc, char **argv)
                           m.c_str(), n, si.mean, si.std, sp.mean, sp.std, sc.mean, sc.std, right, ile.size(),
                           sa.mean, sa.std, ss.mean, se.mean, se.std, sm.mean, sm.std, sn.mean, sn.std, sf.mean, sf.std);
             tab << line;
-            std::snprintf(line, sizeof line, "%d %.10g %.10g %.10g\n", n, std::max(si.mean, 1e-4),
-                          std::max(si.mean - si.std, 1e-4), std::max(si.mean + si.std, 1e-4));
-            dat += line;
+            if (!ile.empty())
+                for (auto [fig, st] : {std::pair{&ile_fig.back(), si}, std::pair{&evd_fig.back(), se}}) {
+                    fig->x.push_back(n);
+                    fig->y.push_back(st.mean);
+                    fig->lo.push_back(st.mean - st.std);
+                    fig->hi.push_back(st.mean + st.std);
+                }
         }
-        dat += "\n\n";
     }
     std::snprintf(line, sizeof line, "%d behaviours, %d seeds, %d steps, start %s; wall time %.1f s on %d threads\n",
                   B, cfg.seeds, cfg.steps, start_name.c_str(), wall, cfg.threads);
     tab << line;
     std::fputs(tab.str().c_str(), stdout);
     FILE *sf = std::fopen((out_dir + "/summary.txt").c_str(), "w");
-    FILE *df = std::fopen((out_dir + "/ile_summary.dat").c_str(), "w");
-    FILE *gp = std::fopen((out_dir + "/ile.gp").c_str(), "w");
-    if (!sf || !df || !gp) {
+    if (!sf) {
         std::fprintf(stderr, "memtirl-experiment: cannot write the summary files in %s\n", out_dir.c_str());
         return MT_EXIT_CANTCREAT;
     }
     std::fputs(tab.str().c_str(), sf);
-    std::fputs(dat.c_str(), df);
-    std::fprintf(gp,
-                 "# gnuplot script written by memtirl-experiment; run it in this folder.\n"
-                 "set terminal pngcairo size 900,560 noenhanced\n"
-                 "set output 'ile.png'\n"
-                 "set title 'Mean ILE vs number of demonstrations (%d seeds; mean 0 drawn at 1e-4)'\n"
-                 "set xlabel 'number of demonstrations'\nset ylabel 'ILE'\n"
-                 "set logscale x 2\nset logscale y\nset yrange [5e-5:*]\nset grid\nset key top right\n"
-                 "plot ",
-                 cfg.seeds);
-    for (size_t k = 0; k < cfg.methods.size(); ++k)
-        std::fprintf(gp, "%s'ile_summary.dat' index %zu using 1:2:3:4 with yerrorlines title '%s'",
-                     k ? ", \\\n     " : "", k, cfg.methods[k].c_str());
-    std::fprintf(gp, "\n");
     write_ok = std::fclose(sf) == 0 && write_ok;
-    write_ok = std::fclose(df) == 0 && write_ok;
-    write_ok = std::fclose(gp) == 0 && write_ok;
     if (!write_ok) {
         std::fprintf(stderr, "memtirl-experiment: writing the outputs failed\n");
         return MT_EXIT_IOERR;
     }
-    if (plot) {
-        std::string cmd = "cd '" + out_dir + "' && gnuplot ile.gp";
-        int rc = std::system(cmd.c_str());
-        if (rc != 0)
-            std::fprintf(stderr, "memtirl-experiment: gnuplot failed (exit %d); ile.gp and ile_summary.dat are there\n", rc);
-        else
-            std::fprintf(stderr, "memtirl-experiment: wrote %s/ile.png\n", out_dir.c_str());
+    char title[160];
+    std::snprintf(title, sizeof title, "%%s vs number of demonstrations (mean +- std over %d seeds)", cfg.seeds);
+    for (auto [base, what, fig] : {std::tuple{"ile", "ILE", &ile_fig}, std::tuple{"evd", "EVD", &evd_fig}}) {
+        memtirl::figure::Spec spec;
+        char t[200];
+        std::snprintf(t, sizeof t, title, what);
+        spec.title = t;
+        spec.xlabel = "number of demonstrations";
+        spec.ylabel = what;
+        spec.y_axis = plot_axis;
+        std::string ferr;
+        if (!memtirl::figure::write(out_dir, base, spec, *fig, plot, ferr)) {
+            std::fprintf(stderr, "memtirl-experiment: %s\n", ferr.c_str());
+            if (ferr.rfind("cannot write", 0) == 0)
+                return MT_EXIT_CANTCREAT;
+        } else if (plot) {
+            std::fprintf(stderr, "memtirl-experiment: wrote %s/%s.png and %s.pdf\n", out_dir.c_str(), base, base);
+        }
     }
     std::fprintf(stderr, "memtirl-experiment: wrote %s and %s\n", csv.c_str(), detail.c_str());
     return failures ? MT_EXIT_SOFTWARE : MT_EXIT_OK;
