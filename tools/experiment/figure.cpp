@@ -87,11 +87,14 @@ bool write(const std::string &dir, const std::string &base, const Spec &spec, co
            << "set yrange [" << (ymin < 0 ? ymin * 1.3 : 0) << ":" << ymax * 1.5 + c << "]\n";
         // Decade ticks on both sides of 0, as a log axis would have.
         gp << "set ytics (0";
-        for (double t = std::pow(10.0, std::floor(std::log10(c))); t <= ymax * 1.5 + c; t *= 10)
+        // The first tick a decade above c, so tick labels do not crowd 0.
+        const double first = std::pow(10.0, std::ceil(std::log10(10 * c)));
+        for (double t = first; t <= ymax * 1.5 + c; t *= 10)
             gp << ", " << t;
-        for (double t = std::pow(10.0, std::floor(std::log10(c))); t <= -ymin * 1.3; t *= 10)
+        for (double t = first; t <= -ymin * 1.3; t *= 10)
             gp << ", " << -t;
-        gp << ")\n";
+        // gnuplot 5.4 draws the zero axis of a nonlinear axis at the wrong place: a line at y = 0 instead.
+        gp << ")\nunset xzeroaxis\nset arrow from graph 0, first 0 to graph 1, first 0 nohead lt -1 lw 1\n";
     } else {
         gp << "set yrange [" << ymin - (ymin < 0 ? pad : 0) << ":" << ymax + pad << "]\n";
     }
