@@ -12,14 +12,21 @@ RUNTIME = r"""
 /* --- JSON writers (lcmtypes/gen_wire_json.py) --- */
 typedef struct mw_json { const uint8_t *p; size_t pos; FILE *f; } mw_json_t;
 
-static int64_t mw_json_int(mw_json_t *j, int bytes)
+/* A set of .lcm files without floats or strings leaves some helpers unused. */
+#if defined(__GNUC__)
+#define MW_JSON_HELPER static __attribute__((unused))
+#else
+#define MW_JSON_HELPER static
+#endif
+
+MW_JSON_HELPER int64_t mw_json_int(mw_json_t *j, int bytes)
 {
     int64_t v = mw_read(j->p + j->pos, bytes);
     j->pos += (size_t)bytes;
     return v;
 }
 
-static void mw_json_real(mw_json_t *j, int bytes)
+MW_JSON_HELPER void mw_json_real(mw_json_t *j, int bytes)
 {
     uint64_t u = (uint64_t)mw_read(j->p + j->pos, bytes);
     j->pos += (size_t)bytes;
@@ -39,7 +46,7 @@ static void mw_json_real(mw_json_t *j, int bytes)
         fprintf(j->f, bytes == 4 ? "%.9g" : "%.17g", d);
 }
 
-static void mw_json_string(mw_json_t *j)
+MW_JSON_HELPER void mw_json_string(mw_json_t *j)
 {
     size_t n = (size_t)mw_read(j->p + j->pos, 4);
     const uint8_t *s = j->p + j->pos + 4;

@@ -14,6 +14,7 @@ PACKAGES=(
   libssl-dev zlib1g-dev
   procps psmisc python3
   clang-14 libclang-rt-14-dev
+  libpng-dev libfreetype-dev fonts-dejavu-core ffmpeg
 )
 
 missing=()

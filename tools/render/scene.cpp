@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 #include <sstream>
 
@@ -66,7 +67,12 @@ void load_map(CellState &s, const memtirl::workspace_octomap_t &m)
     std::string bytes(m.data.begin(), m.data.end());
     std::istringstream ss(bytes);
     octomap::OcTree tree(m.resolution > 0 ? m.resolution : 0.01);
-    if (m.num_bytes == 0 || !tree.readBinary(ss))
+    // octomap announces every read on std::cerr; a frame loop does not want that line per map.
+    std::ostringstream quiet;
+    std::streambuf *saved = std::cerr.rdbuf(quiet.rdbuf());
+    bool ok = m.num_bytes > 0 && tree.readBinary(ss);
+    std::cerr.rdbuf(saved);
+    if (!ok)
         return;  // not an OcTree: the previous map stays (memtirl-octomap-save drops it too)
     s.voxels.clear();
     for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it)
@@ -281,7 +287,7 @@ void draw_map(Image &img, const Camera &cam, const Font &font, const CellState &
         img.box(cam, v.centre, {v.half, 0, 0}, {0, v.half, 0}, {0, 0, v.half}, c);
     }
     char line[160];
-    std::snprintf(line, sizeof line, "WORKSPACE_OCTOMAP seq %lld: %zu occupied voxels, z %.2f..%.2f m (colour = height)",
+    std::snprintf(line, sizeof line, "WORKSPACE_OCTOMAP seq %lld: %zu voxels, z %.2f..%.2f m, colour = height",
                   static_cast<long long>(s.map_seq), s.voxels.size(), zmin, zmax);
     font.draw(img, 8, 4, line, {0, 0, 0});
 }
