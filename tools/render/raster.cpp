@@ -59,13 +59,16 @@ bool Camera::project(Vec3 p, double &sx, double &sy, double &depth) const
         Vec3 q = p - centre;
         sx = 0.5 * width + dot(q, right) * ortho_scale;
         sy = 0.5 * height - dot(q, up) * ortho_scale;
-        return true;
+    } else {
+        if (!(depth >= 0.05))
+            return false;
+        sx = 0.5 * width + focal * dot(d, right) / depth;
+        sy = 0.5 * height - focal * dot(d, up) / depth;
     }
-    if (depth < 0.05)
-        return false;
-    sx = 0.5 * width + focal * dot(d, right) / depth;
-    sy = 0.5 * height - focal * dot(d, up) / depth;
-    return true;
+    // A position far off screen (or NaN, from a corrupt but well-formed message)
+    // is not drawn: pixel loops convert these to int.
+    const double lim = 1e5;
+    return std::fabs(sx) < lim && std::fabs(sy) < lim && std::isfinite(depth);
 }
 
 Image::Image(int w, int h) : w_(w), h_(h), rgb_(static_cast<size_t>(w) * h * 3), z_(static_cast<size_t>(w) * h) {}
@@ -160,6 +163,8 @@ void Image::sphere(const Camera &cam, Vec3 centre, double radius, Rgb colour, Rg
     if (!cam.project(centre, cx, cy, cz))
         return;
     double rpx = cam.ortho ? radius * cam.ortho_scale : cam.focal * radius / cz;
+    if (!(rpx > 0.01 && rpx < 1e4))
+        return;
     double outer = rpx + ring_px;
     int x0 = std::max(0, int(cx - outer - 1)), x1 = std::min(w_ - 1, int(cx + outer + 1));
     int y0 = std::max(0, int(cy - outer - 1)), y1 = std::min(h_ - 1, int(cy + outer + 1));

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -163,6 +164,12 @@ int open_sink(const Options &o, int episode, Sink &s)
     }
     if (o.video == "none")
         return MT_EXIT_OK;
+    // popen succeeds without ffmpeg (the shell reports 127 at the end): look first.
+    if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) {
+        std::fprintf(stderr, "memtirl-render: ffmpeg not found for --video %s: apt-get install ffmpeg "
+                             "(or run tools/install-deps.sh), or use --video none --frames\n", o.video.c_str());
+        return MT_EXIT_SOFTWARE;
+    }
     char cmd[1024];
     // The GIF palette is computed from the stream itself (palettegen/paletteuse) so colours stay true.
     const char *enc = o.video == "mp4" ? "-c:v libx264 -preset veryfast -crf 23 -pix_fmt yuv420p"
@@ -293,7 +300,14 @@ struct Run {
             if (rc != MT_EXIT_OK)
                 return rc;
         } else if (selected && o.at < 0) {
-            while (next_t <= w.sim_utime && in_window(next_t)) {
+            // A jump of over an hour of simulated time is not filled with frames (a
+            // corrupt or foreign time base would otherwise mean unbounded work).
+            if (w.sim_utime - next_t > int64_t(3600) * 1000000 || next_t > INT64_MAX - 2 * dt) {
+                std::fprintf(stderr, "memtirl-render: episode %d: simulated time jumps to %.3f s; no frames between\n",
+                             episode, w.sim_utime * 1e-6);
+                next_t = w.sim_utime;
+            }
+            while (next_t <= w.sim_utime && in_window(next_t) && next_t <= INT64_MAX - 2 * dt) {
                 int rc = frame();
                 if (rc != MT_EXIT_OK)
                     return rc;
