@@ -154,6 +154,8 @@ int open_sink(const Options &o, int episode, Sink &s)
         std::fprintf(stderr, "memtirl-render: cannot create %s: %s\n", o.out.c_str(), std::strerror(errno));
         return MT_EXIT_CANTCREAT;
     }
+    s.frames = 0;
+    s.dir.clear();
     std::string base = o.out + "/episode-" + std::to_string(episode);
     if (o.frames) {
         s.dir = base;
@@ -302,7 +304,7 @@ struct Run {
         } else if (selected && o.at < 0) {
             // A jump of over an hour of simulated time is not filled with frames (a
             // corrupt or foreign time base would otherwise mean unbounded work).
-            if (w.sim_utime - next_t > int64_t(3600) * 1000000 || next_t > INT64_MAX - 2 * dt) {
+            if (double(w.sim_utime) - double(next_t) > 3.6e9 || next_t > INT64_MAX - 2 * dt) {
                 std::fprintf(stderr, "memtirl-render: episode %d: simulated time jumps to %.3f s; no frames between\n",
                              episode, w.sim_utime * 1e-6);
                 next_t = w.sim_utime;

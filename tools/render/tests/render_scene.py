@@ -109,7 +109,21 @@ def main():
     out = os.path.join(tmp, "out")
     subprocess.check_call([render, "--no-auth", "--video", "none", "--frames", "--out", out, log])
     frames = sorted(os.listdir(os.path.join(out, "episode-1")))
-    assert len(frames) == 21, "%d frames" % len(frames)
+    assert len(frames) == 21 and frames[0] == "frame-00000.png", "%d frames" % len(frames)
+    # Two runs in one log: two episodes, each with its own frames from 0.
+    two = os.path.join(tmp, "two.lcmlog")
+    second = []
+    for t, ch, data in ev[1:12]:  # 0 .. 0.5 s of a second run
+        m = world_state_t.decode(data)
+        m.run_id = 8
+        second.append((t + 3000000, ch, m.encode()))
+    write_log(two, ev + second)
+    out2 = os.path.join(tmp, "out2")
+    r = subprocess.run([render, "--no-auth", "--video", "none", "--frames", "--out", out2, two],
+                       capture_output=True, text=True, check=True)
+    n2 = sorted(os.listdir(os.path.join(out2, "episode-2")))
+    assert len(n2) == 6 and n2[0] == "frame-00000.png", n2
+    assert "episode 2 (run 8): 6 frames" in r.stdout, r.stdout
     # A log without WORLD_STATE: nothing to draw, exit 1.
     write_log(log, ev[:1])
     r = subprocess.run([render, "--no-auth", "--video", "none", "--out", out, log], capture_output=True, text=True)
