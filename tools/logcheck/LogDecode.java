@@ -22,7 +22,9 @@ public class LogDecode {
     public static void main(String[] args) throws Exception {
         if (args.length != 1 || args[0].equals("--help") || args[0].equals("-h")) {
             System.err.println("usage: memtirl-log-decode LOGFILE\n"
+                + "       memtirl-log-decode --dump CHANNEL | --dump-all [--key-file FILE | --no-auth] LOGFILE\n"
                 + "Decodes every event with lcm-spy's type database; prints per-channel counts.\n"
+                + "--dump/--dump-all print the messages as JSON lines instead (memtirl-log-dump --help).\n"
                 + "exit codes: 0 all decoded; 1 some event failed or had an unknown type, or the log\n"
                 + "holds none; 64 bad command line; 66 the log cannot be opened; 74 reading it failed.\n"
                 + "The meanings are the project's one table (README.md, \"Exit codes\").");
