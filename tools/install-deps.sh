@@ -16,6 +16,7 @@ PACKAGES=(
   libssl-dev zlib1g-dev
   procps psmisc python3 python3-venv python3-dev
   clang-14 libclang-rt-14-dev
+  libpng-dev libfreetype-dev fonts-dejavu-core ffmpeg
 )
 
 missing=()
