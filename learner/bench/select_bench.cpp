@@ -406,38 +406,12 @@ int main(int argc, char **argv)
             }
             r.ile = ile->ile;
             if (oracle) {
-                // J of the true partition: each true group fitted alone (one
-                // cluster), then the per-group terms recombined into J.
-                MemtirlOptions o1 = *opt;
-                o1.max_clusters = 1;
-                double nj = 0.0;
-                const double n = static_cast<double>(c.n);
-                for (int b = 0; b < B; ++b) {
-                    std::vector<Trajectory> g;
-                    for (const Trajectory &t : demos)
-                        if (t.label == b)
-                            g.push_back(t);
-                    if (g.empty())
-                        continue;
-                    Expected<MultiTaskResult> rb = memtirl_learn(m, g, o1);
-                    if (!rb) {
-                        r.error = rb.error();
-                        break;
-                    }
-                    const double nb = static_cast<double>(g.size());
-                    if (opt->selection == MemtirlSelection::kEvidence) {
-                        // A one-cluster score holds log CRP of one table of nb;
-                        // swap it for this table's share of the whole partition.
-                        const double a = opt->alpha;
-                        nj += nb * rb->objective - (std::log(a) + std::lgamma(a) - std::lgamma(nb + a)) +
-                              std::log(a);
-                    } else {
-                        nj += nb * rb->objective + opt->lambda * nb * std::log(nb / n);
-                    }
-                }
-                if (opt->selection == MemtirlSelection::kEvidence)
-                    nj += std::lgamma(opt->alpha) - std::lgamma(n + opt->alpha);
-                r.oracle = nj / n;
+                // The score of the true partition, each true group fitted alone.
+                Expected<double> sc = memtirl_partition_score(m, demos, labels, *opt);
+                if (!sc)
+                    r.error = sc.error();
+                else
+                    r.oracle = *sc;
             }
             r.ok = r.error.empty();
         }

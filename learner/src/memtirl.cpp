@@ -201,6 +201,33 @@ Criterion criterion_of(const MemtirlOptions &o)
     return c;
 }
 
+// What integrating each demonstration's assignment out adds to the
+// classification score (docs/memtirl.md, section 11.3a): with the mixture
+// weights pi at the cluster shares,
+//   sum_i log sum_d pi_d P_d(y_i)  -  sum_i sum_d v_{d,i} [log P_d(y_i) + log pi_d]  >= 0
+// (Gibbs' inequality), 0 when every demonstration is explained by one cluster
+// only. The classification score charges an ambiguous demonstration log 1/pi_d
+// for a choice the data do not make; the mixture likelihood does not.
+double assignment_gain(const Eigen::MatrixXd &ll, const Eigen::MatrixXd &v, const Eigen::VectorXd &pi)
+{
+    double gain = 0.0;
+    const int D = static_cast<int>(ll.rows());
+    for (int i = 0; i < ll.cols(); ++i) {
+        double m = -std::numeric_limits<double>::infinity();
+        for (int d = 0; d < D; ++d)
+            if (pi(d) > 0.0)
+                m = std::max(m, ll(d, i) + std::log(pi(d)));
+        double acc = 0.0, cls = 0.0;
+        for (int d = 0; d < D; ++d)
+            if (pi(d) > 0.0) {
+                acc += std::exp(ll(d, i) + std::log(pi(d)) - m);
+                cls += v(d, i) * (ll(d, i) + std::log(pi(d)));
+            }
+        gain += m + std::log(acc) - cls;
+    }
+    return gain;
+}
+
 // The Occam factor of one cluster in the Laplace approximation of its
 // marginal likelihood under the Gaussian prior N(0, S^2):
 //   log int prod_i P_x(y_i)^{w_i} N(x; 0, S^2) dx
@@ -339,6 +366,8 @@ public:
         Eigen::VectorXd pi = run.v.rowwise().sum() / n_;
         double occ = -n_ * entropy_term(pi, crit_.lambda) + D * std::log(opt_.alpha) + std::lgamma(opt_.alpha) -
                      std::lgamma(n_ + opt_.alpha);
+        if (opt_.marginal)
+            occ += assignment_gain(run.ll, run.v, pi);
         for (int d = 0; d < D; ++d)
             occ += std::lgamma(std::max(n_ * pi(d), 1e-300));
         for (int d = 0; d < D; ++d) {
@@ -539,11 +568,16 @@ public:
                     if (d != drop)
                         keep.push_back(d);
                 restrict(cand, keep);
-                if (!fit_thetas(cand))
-                    return false;
                 // Screened by J: the candidates differ mainly in likelihood, and
                 // the Occam factors (2P gradient passes per cluster) are then
                 // needed only for the state the best deletion converges to.
+                // The evidence rule screens at the current weights (no refit):
+                // J there is a lower bound of the refitted J, the ll of every
+                // cluster for every demonstration is already known, and the
+                // screens were a third of its likelihood evaluations
+                // (docs/memtirl.md 11.3b); the chosen deletion is converged.
+                if (!crit_.evidence && !fit_thetas(cand))
+                    return false;
                 cand.J = objective(cand);
                 if (cand.J > best.J)
                     best = std::move(cand);
@@ -642,7 +676,7 @@ Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &o)
     Status st = check_params(o, {"lambda", "prior_sigma", "v_step", "restarts", "theta_iterations",
                                  "prune_mass", "gradient_tolerance", "assignment_tolerance",
                                  "objective_tolerance", "likelihood", "selection", "noise",
-                                 "noise_prior_mean", "noise_prior_sigma", "alpha"});
+                                 "noise_prior_mean", "noise_prior_sigma", "alpha", "marginal"});
     if (!st)
         return st;
     MemtirlOptions m;
@@ -677,6 +711,10 @@ Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &o)
     m.noise_prior_mean = param_or(o, "noise_prior_mean", m.noise_prior_mean);
     m.noise_prior_sigma = param_or(o, "noise_prior_sigma", m.noise_prior_sigma);
     m.alpha = param_or(o, "alpha", m.alpha);
+    double mg = param_or(o, "marginal", 1.0);
+    if (mg != 0.0 && mg != 1.0)
+        return Status::invalid("memtirl: marginal must be 0 (classification score) or 1 (assignments integrated out)");
+    m.marginal = mg == 1.0;
     return m;
 }
 
@@ -759,6 +797,52 @@ Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector
         return st;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
+}
+
+Expected<double> memtirl_partition_score(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
+                                         const std::vector<int> &assignment, const MemtirlOptions &opt)
+{
+    Status st = check_options(opt);
+    if (!st)
+        return st;
+    const int N = static_cast<int>(demos.size());
+    if (static_cast<int>(assignment.size()) != N || N == 0)
+        return Status::invalid("memtirl: the assignment needs one cluster per demonstration");
+    int D = 0;
+    for (int c : assignment) {
+        if (c < 0)
+            return Status::invalid("memtirl: cluster indices must be >= 0");
+        D = std::max(D, c + 1);
+    }
+    std::vector<int> used(D, 0);
+    for (int c : assignment)
+        used[c] = 1;
+    for (int d = 0; d < D; ++d)
+        if (!used[d])
+            return Status::invalid("memtirl: every cluster index below the largest must hold a demonstration");
+    ClusterModel model(mdp, opt);
+    if (!(st = model.prepare(demos)))
+        return st;
+    RunState run;
+    run.v = Eigen::MatrixXd::Zero(D, N);
+    for (int i = 0; i < N; ++i)
+        run.v(assignment[i], i) = 1.0;
+    run.theta = Eigen::MatrixXd::Zero(model.dim(), D);
+    if (model.noise())
+        run.theta.row(mdp.num_features).setConstant(model.noise_prior_mean());
+    int total = 0;
+    ProgressCallback none;
+    Ascent ascent(opt, model, N, none, &total, 1, 0);
+    for (int it = 0; it < opt.max_outer_iterations; ++it) {
+        if (!ascent.fit_thetas(run))
+            return ascent.status();
+        if (run.grad_norm < opt.gradient_tolerance)
+            break;
+    }
+    run.J = ascent.objective(run);
+    if (!ascent.update_score(run))
+        return ascent.status();
+    return run.score;
 }
 
 namespace {

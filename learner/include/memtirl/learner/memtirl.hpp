@@ -71,6 +71,10 @@ struct MemtirlOptions {
     /** kEvidence: concentration of the Dirichlet process whose partition
      *  probability prices the clustering (DPM-BIRL's published default). */
     double alpha = 1.0;
+    /** kEvidence: score each demonstration's assignment integrated out (the
+     *  mixture likelihood sum_i log sum_d pi_d P_d(y_i)) instead of at its
+     *  chosen cluster (the classification likelihood); docs/memtirl.md 11.3a. */
+    bool marginal = true;
     double lambda = 1.0;          ///< weight of the minimum-entropy term (per demonstration)
     double prior_sigma = 3.0;     ///< Gaussian prior on every weight; <= 0 = none
     double v_step = 2.0;          ///< mirror-ascent step on v (per unit of dJ/dv times N)
@@ -102,11 +106,19 @@ Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector
                                         const MemtirlOptions &options = {},
                                         const ProgressCallback &progress = {});
 
+/** The score memtirl_learn compares (J, or the evidence score), per
+ *  demonstration, of a given hard partition (assignment[i] = cluster of
+ *  demonstration i, clusters 0..D-1 all used), each cluster's parameters
+ *  fitted to its demonstrations. Tells a search failure (the true partition
+ *  scores higher than the result) from the criterion's preference. */
+Expected<double> memtirl_partition_score(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
+                                         const std::vector<int> &assignment, const MemtirlOptions &options = {});
+
 /** Maps MethodOptions (seed, max_clusters, max_iterations, params "lambda",
  *  "prior_sigma", "v_step", "restarts", "theta_iterations", "prune_mass",
  *  "gradient_tolerance", "assignment_tolerance", "objective_tolerance",
  *  "likelihood" (0 causal, 1 trajectory), "selection" (0 lambda, 1 evidence),
- *  "noise" (0/1), "noise_prior_mean", "noise_prior_sigma", "alpha") onto MemtirlOptions. */
+ *  "noise" (0/1), "noise_prior_mean", "noise_prior_sigma", "alpha", "marginal" (0/1)) onto MemtirlOptions. */
 Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &options);
 
 } // namespace memtirl::learner
