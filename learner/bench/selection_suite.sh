@@ -11,7 +11,8 @@
 # NS [2,4,8,16,32], STEPS ["5 10 50"], EXPERTS ["hard eps:0.1 eps:0.2
 # boltzmann:5 boltzmann:20"], THREADS [2], GRID [1] (also the 3-expert GridWorld
 # protocol of Choi & Kim: 8x8, slip 0.3, 5 of 16 weights, 2 x 40 steps per
-# expert, 10 instances), ONION [1].
+# expert, 10 instances; run first), ONION [1], SUMMARY_ONLY [0] (1: only
+# rebuild OUT/summary.md from the runs already in OUT).
 # Writes OUT/<suite>/<label>/ile_detail.csv per run set and OUT/summary.md:
 # per cell and method the runs with the right number of clusters, the median
 # and mean EVD, the median ARI, the mean F-score and the median matched ILE
@@ -36,6 +37,19 @@ run() { # dir, then memtirl-experiment arguments
         > "$d.log" 2>&1 || { echo "selection_suite: failed, see $d.log" >&2; exit 1; }
 }
 
+if [ "${SUMMARY_ONLY:-0}" = 0 ]; then
+if [ "$GRID" = 1 ]; then
+    "$BIN/memtirl-problem" gridworld --slip 0.3 --out "$OUT/gw" > /dev/null
+    c="$OUT/grid/hard-T40"
+    g="--mdp $OUT/gw.mdp.json --random-experts 3:5 --steps 40 --n 6"
+    # shellcheck disable=SC2086
+    run "$c/base" $g --methods memtirl,emmlirl,dpmbirl --param emmlirl:clusters=3
+    # shellcheck disable=SC2086
+    run "$c/lambda" $g --methods memtirl --param memtirl:selection=0
+    # shellcheck disable=SC2086
+    run "$c/em2" $g --methods emmlirl --param emmlirl:clusters=2
+fi
+
 if [ "$ONION" = 1 ]; then
     for ex in $EXPERTS; do
         for T in $STEPS; do
@@ -47,16 +61,6 @@ if [ "$ONION" = 1 ]; then
         done
     done
 fi
-if [ "$GRID" = 1 ]; then
-    "$BIN/memtirl-problem" gridworld --slip 0.3 --out "$OUT/gw" > /dev/null
-    c="$OUT/grid/hard-T40"
-    g="--mdp $OUT/gw.mdp.json --random-experts 3:5 --steps 40 --n 6"
-    # shellcheck disable=SC2086
-    run "$c/base" $g --methods memtirl,emmlirl,dpmbirl --param emmlirl:clusters=3
-    # shellcheck disable=SC2086
-    run "$c/lambda" $g --methods memtirl --param memtirl:selection=0
-    # shellcheck disable=SC2086
-    run "$c/em2" $g --methods emmlirl --param emmlirl:clusters=2
 fi
 
 # One line per (suite, expert, steps, N, method): medians over seeds.

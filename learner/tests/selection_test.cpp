@@ -232,3 +232,59 @@ TEST(MemtirlSelection, TheLambdaRuleStaysReachable)
     ASSERT_TRUE(traj) << traj.error();
     EXPECT_FALSE(traj->noise);
 }
+
+TEST(MemtirlSelection, IntegratingAssignmentsOutNeverLowersTheScore)
+{
+    // Short noisy demonstrations of two fork behaviours: every demonstration
+    // has a finite likelihood under both clusters, so the mixture likelihood
+    // (marginal=1) exceeds the classification likelihood (marginal=0) of the
+    // same partition (Gibbs' inequality, strict here); with one cluster there
+    // is no assignment to integrate and the two scores coincide.
+    TabularMdp f = fork_mdp();
+    std::vector<Trajectory> demos =
+        noisy_demos(f, {policy_of(f, {1, 0, -1}), policy_of(f, {0, 1, -1})}, 10, 3, 0.3, 17);
+    MemtirlOptions cls, mix;
+    cls.marginal = false;
+    ASSERT_TRUE(mix.marginal); // the default
+    Expected<double> c2 = memtirl_partition_score(f, demos, labels_of(demos), cls);
+    Expected<double> m2 = memtirl_partition_score(f, demos, labels_of(demos), mix);
+    ASSERT_TRUE(c2) << c2.error();
+    ASSERT_TRUE(m2) << m2.error();
+    EXPECT_GT(*m2, *c2 + 1e-6);
+    std::vector<int> one(demos.size(), 0);
+    Expected<double> c1 = memtirl_partition_score(f, demos, one, cls);
+    Expected<double> m1 = memtirl_partition_score(f, demos, one, mix);
+    ASSERT_TRUE(c1 && m1);
+    EXPECT_NEAR(*m1, *c1, 1e-12);
+    // Bad partitions are refused with a message.
+    std::vector<int> gap(demos.size(), 0);
+    gap[0] = 2; // cluster 1 empty
+    Expected<double> bad = memtirl_partition_score(f, demos, gap, mix);
+    ASSERT_FALSE(bad);
+    EXPECT_NE(bad.error().find("cluster"), std::string::npos) << bad.error();
+    EXPECT_FALSE(memtirl_partition_score(f, demos, std::vector<int>(3, 0), mix));
+}
+
+TEST(MemtirlSelection, PartitionScoreIsTheScoreTheLearnerCompares)
+{
+    // Where the learner finds the true partition, scoring that partition
+    // directly gives the score it reported (up to the v tolerance).
+    TabularMdp f = fork_mdp();
+    std::vector<Trajectory> demos =
+        noisy_demos(f, {policy_of(f, {1, 0, -1}), policy_of(f, {0, 1, -1})}, 8, 20, 0.1, 9);
+    Expected<MultiTaskResult> r = memtirl_learn(f, demos, MemtirlOptions{});
+    ASSERT_TRUE(r) << r.error();
+    ASSERT_DOUBLE_EQ(*adjusted_rand_index(labels_of(demos), r->assignment), 1.0);
+    Expected<double> s = memtirl_partition_score(f, demos, r->assignment, MemtirlOptions{});
+    ASSERT_TRUE(s) << s.error();
+    EXPECT_NEAR(*s, r->objective, 1e-4 * std::max(1.0, std::fabs(r->objective)));
+    MethodOptions mo;
+    mo.params["marginal"] = 0;
+    Expected<MemtirlOptions> o = memtirl_options_from(mo);
+    ASSERT_TRUE(o) << o.error();
+    EXPECT_FALSE(o->marginal);
+    mo.params["marginal"] = 0.5;
+    Expected<MemtirlOptions> bad = memtirl_options_from(mo);
+    ASSERT_FALSE(bad);
+    EXPECT_NE(bad.error().find("marginal"), std::string::npos) << bad.error();
+}
