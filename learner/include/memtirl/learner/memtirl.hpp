@@ -17,7 +17,7 @@
  * mass N pi_d falls below prune_mass are removed. The number of behaviours is
  * learned from max_clusters down; seeded restarts.
  *
- * Selection of the number of behaviours (docs/memtirl.md, section 10):
+ * Selection of the number of behaviours (docs/memtirl.md, section 11):
  *  - kEvidence (default): lambda = 1 (J is then the classification
  *    log-likelihood of a finite mixture), a noise-aware per-step likelihood
  *    (1 - eps_d) pi_theta(a|s) + eps_d / |A(s)| with eps_d learned per cluster,
@@ -27,7 +27,9 @@
  *             + sum_d -(1/2) log det(I + S H_d S) + log CRP_alpha(N pi)],
  *    each cluster's weights integrated out by Laplace under its Gaussian
  *    prior S^2 (H_d: Hessian of its weighted log-likelihood, by central
- *    differences of the exact gradient);
+ *    differences of the exact gradient) and, with marginal (default), each
+ *    demonstration's assignment integrated out: sum_i log sum_d pi_d P_d(y_i)
+ *    in place of the classification term (section 11.3a);
  *  - kLambda: the first version; removal moves and restarts compare J.
  */
 #ifndef MEMTIRL_LEARNER_MEMTIRL_HPP
@@ -46,7 +48,7 @@
 
 namespace memtirl::learner {
 
-/** How the number of behaviours is chosen (docs/memtirl.md, section 10). */
+/** How the number of behaviours is chosen (docs/memtirl.md, section 11). */
 enum class MemtirlSelection {
     /** The first version: lambda-weighted minimum-entropy term, noise-free
      *  likelihood, no parameter cost (lambda tuned on noise-free experts). */
@@ -101,7 +103,7 @@ Expected<double> memtirl_objective(const TabularMdp &mdp, const std::vector<Traj
 
 /** Runs ME-MTIRL. result.objective is the score that chose the result (J with
  *  kLambda, the Dirichlet-process posterior score of docs/memtirl.md
- *  section 10 with kEvidence); result.gradient_norm is ||dJ/dtheta||_inf. */
+ *  section 11 with kEvidence); result.gradient_norm is ||dJ/dtheta||_inf. */
 Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
                                         const MemtirlOptions &options = {},
                                         const ProgressCallback &progress = {});
