@@ -8,8 +8,8 @@
 
 #include "demo_set.hpp"
 #include "likelihood.hpp"
+#include "memtirl_model.hpp"
 #include "memtirl/learner/lbfgs.hpp"
-#include "vecmath.hpp"
 #include "method_factories.hpp"
 
 extern "C" {
@@ -18,153 +18,9 @@ extern "C" {
 
 namespace memtirl::learner {
 
+using namespace memtirl_detail;
+
 namespace {
-
-double prior_precision(double sigma) { return sigma > 0.0 ? 1.0 / (sigma * sigma) : 0.0; }
-
-double softplus(double x) { return x > 0.0 ? x + std::log1p(std::exp(-x)) : std::log1p(std::exp(x)); }
-
-bool noise_active(const MemtirlOptions &o)
-{
-    return o.selection == MemtirlSelection::kEvidence && o.noise && o.likelihood == LikelihoodModel::kCausal;
-}
-
-// The per-cluster likelihood: the plain MaxEnt one (parameters theta), or the
-// noise-aware causal one (parameters [theta; eta], epsilon = sigmoid(eta)):
-//   p~_t = (1 - epsilon) pi_theta(a_t|s_t) + epsilon / |A(s_t)|.
-// Its exact gradient: with g_t = (1 - epsilon) pi_t / p~_t,
-//   d log p~_t / dtheta = g_t d log pi_t / dtheta  (the causal reverse pass
-//   with per-step weights), d log p~_t / d eta = 1 - epsilon - g_t.
-class ClusterModel {
-public:
-    ClusterModel(const TabularMdp &mdp, const MemtirlOptions &o)
-        : mdp_(mdp), noise_(noise_active(o)), K_(mdp.num_features), causal_(mdp, 1.0),
-          prec_(prior_precision(o.prior_sigma)), mu_(o.noise_prior_mean),
-          eta_prec_(prior_precision(o.noise_prior_sigma)), sigma_(o.prior_sigma), eta_sigma_(o.noise_prior_sigma)
-    {
-        if (!noise_)
-            plain_ = make_likelihood(mdp, o.likelihood);
-    }
-
-    int dim() const { return K_ + (noise_ ? 1 : 0); }
-    bool noise() const { return noise_; }
-    double noise_prior_mean() const { return mu_; }
-
-    Status prepare(const std::vector<Trajectory> &demos)
-    {
-        if (!noise_)
-            return plain_->prepare(demos);
-        Status st = causal_.prepare(demos);
-        if (!st)
-            return st;
-        const int N = causal_.num_demos();
-        log_n_.assign(N, Eigen::VectorXd());
-        g_.assign(N, Eigen::VectorXd());
-        for (int i = 0; i < N; ++i) {
-            const std::vector<int> &rows = causal_.demo_rows(i);
-            log_n_[i].resize(static_cast<int>(rows.size()));
-            for (size_t t = 0; t < rows.size(); ++t) {
-                int s = mdp_.row_state[rows[t]];
-                log_n_[i](static_cast<int>(t)) =
-                    std::log(static_cast<double>(mdp_.state_row_begin[s + 1] - mdp_.state_row_begin[s]));
-            }
-        }
-        return Status::ok();
-    }
-
-    /** Prior standard deviation of every parameter. */
-    Eigen::VectorXd prior_sd() const
-    {
-        Eigen::VectorXd sd = Eigen::VectorXd::Constant(dim(), sigma_);
-        if (noise_)
-            sd(K_) = eta_sigma_;
-        return sd;
-    }
-
-    Status evaluate(const Eigen::VectorXd &x)
-    {
-        if (!noise_)
-            return plain_->evaluate(x);
-        if (x.size() != K_ + 1 || !std::isfinite(x(K_)))
-            return Status::invalid("memtirl: the noise-aware model needs K + 1 finite parameters");
-        Status st = causal_.backward(x.head(K_));
-        if (!st)
-            return st;
-        const double eta = x(K_);
-        eps_ = 1.0 / (1.0 + std::exp(-eta));
-        const double log_eps = -softplus(-eta), log_keep = -softplus(eta);
-        const int N = causal_.num_demos();
-        ll_.resize(N);
-        // log p~_t = max(a, b) + log(1 + u), u = exp(-|a - b|), and
-        // g_t = exp(a - log p~_t) = 1 / (1 + u) or u / (1 + u): one vector
-        // exp and one vector log per demonstration.
-        for (int i = 0; i < N; ++i) {
-            Eigen::VectorXd lp = causal_.step_log_policy(i);
-            const int T = static_cast<int>(lp.size());
-            Eigen::ArrayXd a = log_keep + lp.array(), b = log_eps - log_n_[i].array();
-            Eigen::ArrayXd u = -(a - b).abs(), l1(T);
-            vecmath::exp(u.data(), u.data(), T);
-            l1 = 1.0 + u;
-            vecmath::log(l1.data(), l1.data(), T);
-            g_[i].resize(T);
-            double acc = 0.0;
-            for (int t = 0; t < T; ++t) {
-                g_[i](t) = (a(t) >= b(t) ? 1.0 : u(t)) / (1.0 + u(t));
-                acc += std::max(a(t), b(t)) + l1(t);
-            }
-            ll_(i) = acc;
-        }
-        return Status::ok();
-    }
-
-    Eigen::VectorXd log_likelihoods() { return noise_ ? ll_ : plain_->log_likelihoods(); }
-
-    /** d/dx of sum_i w_i log P_x(y_i). */
-    Eigen::VectorXd gradient(const Eigen::VectorXd &w)
-    {
-        if (!noise_)
-            return plain_->gradient(w);
-        const int N = causal_.num_demos();
-        std::vector<Eigen::VectorXd> ws(N);
-        double d_eta = 0.0;
-        for (int i = 0; i < N; ++i) {
-            ws[i] = w(i) * g_[i];
-            if (w(i) != 0.0)
-                d_eta += w(i) * ((1.0 - eps_) * g_[i].size() - g_[i].sum());
-        }
-        Eigen::VectorXd out(K_ + 1);
-        out.head(K_) = causal_.gradient_per_step(ws);
-        out(K_) = d_eta;
-        return out;
-    }
-
-    double log_prior(const Eigen::VectorXd &x) const
-    {
-        double lp = -0.5 * prec_ * x.head(K_).squaredNorm();
-        if (noise_)
-            lp -= 0.5 * eta_prec_ * (x(K_) - mu_) * (x(K_) - mu_);
-        return lp;
-    }
-
-    Eigen::VectorXd grad_log_prior(const Eigen::VectorXd &x) const
-    {
-        Eigen::VectorXd g = -prec_ * x;
-        if (noise_)
-            g(K_) = -eta_prec_ * (x(K_) - mu_);
-        return g;
-    }
-
-private:
-    const TabularMdp &mdp_;
-    bool noise_;
-    int K_;
-    std::unique_ptr<Likelihood> plain_;
-    CausalMaxEnt causal_;
-    double prec_, mu_, eta_prec_, eps_ = 0.0;
-    double sigma_, eta_sigma_;
-    Eigen::VectorXd ll_;
-    std::vector<Eigen::VectorXd> log_n_, g_;
-};
 
 // What J adds to the likelihood (docs/memtirl.md, sections 3 and 10).
 struct Criterion {
@@ -206,47 +62,6 @@ Criterion criterion_of(const MemtirlOptions &o)
     c.lambda = o.lambda;
     c.evidence = o.selection == MemtirlSelection::kEvidence;
     return c;
-}
-
-// The Occam factor of one cluster in the Laplace approximation of its
-// marginal likelihood under the Gaussian prior N(0, S^2):
-//   log int prod_i P_x(y_i)^{w_i} N(x; 0, S^2) dx
-//     ~ sum_i w_i ll_i(x^) + log prior(x^) [both already in J]
-//       + (P/2) log 2pi - (1/2) log det(H + S^-2) - (P/2) log 2pi - log det S
-//     = ... - (1/2) log det(I + S H S),
-// H = -d^2/dx^2 sum_i w_i ll_i at x^, by central differences of the exact
-// gradient (2P gradient evaluations). Directions the data do not inform cost
-// nothing; a direction known to precision h^(-1/2) costs (1/2) log(1 + s^2 h).
-Expected<double> occam_factor(ClusterModel &model, const Eigen::VectorXd &x, const Eigen::VectorXd &w,
-                              const Eigen::VectorXd &prior_sd)
-{
-    const int P = static_cast<int>(x.size());
-    Eigen::MatrixXd H(P, P);
-    for (int j = 0; j < P; ++j) {
-        const double h = 1e-4 * std::max(1.0, std::fabs(x(j)));
-        Eigen::VectorXd xp = x, xm = x;
-        xp(j) += h;
-        xm(j) -= h;
-        Status st = model.evaluate(xp);
-        if (!st)
-            return st;
-        Eigen::VectorXd gp = model.gradient(w);
-        if (!(st = model.evaluate(xm)))
-            return st;
-        Eigen::VectorXd gm = model.gradient(w);
-        H.col(j) = -(gp - gm) / (2.0 * h);
-    }
-    Eigen::MatrixXd M = prior_sd.asDiagonal() * (0.5 * (H + H.transpose())) * prior_sd.asDiagonal();
-    M += Eigen::MatrixXd::Identity(P, P);
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(M, Eigen::EigenvaluesOnly);
-    if (es.info() != Eigen::Success)
-        return Status::error(ErrorCode::kNumerical, "memtirl: Hessian eigenvalues did not converge");
-    // Below 1 only where x^ is not a local maximum in that direction (the
-    // noise-aware likelihood is not concave); such a direction is charged nothing.
-    double logdet = 0.0;
-    for (int j = 0; j < P; ++j)
-        logdet += std::log(std::max(es.eigenvalues()(j), 1.0));
-    return -0.5 * logdet;
 }
 
 Status check_v(const Eigen::MatrixXd &v, int D, int N)
@@ -346,6 +161,8 @@ public:
         Eigen::VectorXd pi = run.v.rowwise().sum() / n_;
         double occ = -n_ * entropy_term(pi, crit_.lambda) + D * std::log(opt_.alpha) + std::lgamma(opt_.alpha) -
                      std::lgamma(n_ + opt_.alpha);
+        if (opt_.marginal)
+            occ += assignment_gain(run.ll, run.v, pi);
         for (int d = 0; d < D; ++d)
             occ += std::lgamma(std::max(n_ * pi(d), 1e-300));
         for (int d = 0; d < D; ++d) {
@@ -546,11 +363,16 @@ public:
                     if (d != drop)
                         keep.push_back(d);
                 restrict(cand, keep);
-                if (!fit_thetas(cand))
-                    return false;
                 // Screened by J: the candidates differ mainly in likelihood, and
                 // the Occam factors (2P gradient passes per cluster) are then
                 // needed only for the state the best deletion converges to.
+                // The evidence rule screens at the current weights (no refit):
+                // J there is a lower bound of the refitted J, the ll of every
+                // cluster for every demonstration is already known, and the
+                // screens were a third of its likelihood evaluations
+                // (docs/memtirl.md 11.3b); the chosen deletion is converged.
+                if (!crit_.evidence && !fit_thetas(cand))
+                    return false;
                 cand.J = objective(cand);
                 if (cand.J > best.J)
                     best = std::move(cand);
@@ -649,7 +471,7 @@ Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &o)
     Status st = check_params(o, {"lambda", "prior_sigma", "v_step", "restarts", "theta_iterations",
                                  "prune_mass", "gradient_tolerance", "assignment_tolerance",
                                  "objective_tolerance", "likelihood", "selection", "noise",
-                                 "noise_prior_mean", "noise_prior_sigma", "alpha"});
+                                 "noise_prior_mean", "noise_prior_sigma", "alpha", "marginal"});
     if (!st)
         return st;
     MemtirlOptions m;
@@ -684,6 +506,10 @@ Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &o)
     m.noise_prior_mean = param_or(o, "noise_prior_mean", m.noise_prior_mean);
     m.noise_prior_sigma = param_or(o, "noise_prior_sigma", m.noise_prior_sigma);
     m.alpha = param_or(o, "alpha", m.alpha);
+    double mg = param_or(o, "marginal", 1.0);
+    if (mg != 0.0 && mg != 1.0)
+        return Status::invalid("memtirl: marginal must be 0 (classification score) or 1 (assignments integrated out)");
+    m.marginal = mg == 1.0;
     return m;
 }
 
@@ -766,6 +592,52 @@ Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector
         return st;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
+}
+
+Expected<double> memtirl_partition_score(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
+                                         const std::vector<int> &assignment, const MemtirlOptions &opt)
+{
+    Status st = check_options(opt);
+    if (!st)
+        return st;
+    const int N = static_cast<int>(demos.size());
+    if (static_cast<int>(assignment.size()) != N || N == 0)
+        return Status::invalid("memtirl: the assignment needs one cluster per demonstration");
+    int D = 0;
+    for (int c : assignment) {
+        if (c < 0)
+            return Status::invalid("memtirl: cluster indices must be >= 0");
+        D = std::max(D, c + 1);
+    }
+    std::vector<int> used(D, 0);
+    for (int c : assignment)
+        used[c] = 1;
+    for (int d = 0; d < D; ++d)
+        if (!used[d])
+            return Status::invalid("memtirl: every cluster index below the largest must hold a demonstration");
+    ClusterModel model(mdp, opt);
+    if (!(st = model.prepare(demos)))
+        return st;
+    RunState run;
+    run.v = Eigen::MatrixXd::Zero(D, N);
+    for (int i = 0; i < N; ++i)
+        run.v(assignment[i], i) = 1.0;
+    run.theta = Eigen::MatrixXd::Zero(model.dim(), D);
+    if (model.noise())
+        run.theta.row(mdp.num_features).setConstant(model.noise_prior_mean());
+    int total = 0;
+    ProgressCallback none;
+    Ascent ascent(opt, model, N, none, &total, 1, 0);
+    for (int it = 0; it < opt.max_outer_iterations; ++it) {
+        if (!ascent.fit_thetas(run))
+            return ascent.status();
+        if (run.grad_norm < opt.gradient_tolerance)
+            break;
+    }
+    run.J = ascent.objective(run);
+    if (!ascent.update_score(run))
+        return ascent.status();
+    return run.score;
 }
 
 namespace {

@@ -17,7 +17,7 @@
  * mass N pi_d falls below prune_mass are removed. The number of behaviours is
  * learned from max_clusters down; seeded restarts.
  *
- * Selection of the number of behaviours (docs/memtirl.md, section 10):
+ * Selection of the number of behaviours (docs/memtirl.md, section 11):
  *  - kEvidence (default): lambda = 1 (J is then the classification
  *    log-likelihood of a finite mixture), a noise-aware per-step likelihood
  *    (1 - eps_d) pi_theta(a|s) + eps_d / |A(s)| with eps_d learned per cluster,
@@ -27,7 +27,9 @@
  *             + sum_d -(1/2) log det(I + S H_d S) + log CRP_alpha(N pi)],
  *    each cluster's weights integrated out by Laplace under its Gaussian
  *    prior S^2 (H_d: Hessian of its weighted log-likelihood, by central
- *    differences of the exact gradient);
+ *    differences of the exact gradient) and, with marginal (default), each
+ *    demonstration's assignment integrated out: sum_i log sum_d pi_d P_d(y_i)
+ *    in place of the classification term (section 11.3a);
  *  - kLambda: the first version; removal moves and restarts compare J.
  */
 #ifndef MEMTIRL_LEARNER_MEMTIRL_HPP
@@ -46,7 +48,7 @@
 
 namespace memtirl::learner {
 
-/** How the number of behaviours is chosen (docs/memtirl.md, section 10). */
+/** How the number of behaviours is chosen (docs/memtirl.md, section 11). */
 enum class MemtirlSelection {
     /** The first version: lambda-weighted minimum-entropy term, noise-free
      *  likelihood, no parameter cost (lambda tuned on noise-free experts). */
@@ -71,6 +73,10 @@ struct MemtirlOptions {
     /** kEvidence: concentration of the Dirichlet process whose partition
      *  probability prices the clustering (DPM-BIRL's published default). */
     double alpha = 1.0;
+    /** kEvidence: score each demonstration's assignment integrated out (the
+     *  mixture likelihood sum_i log sum_d pi_d P_d(y_i)) instead of at its
+     *  chosen cluster (the classification likelihood); docs/memtirl.md 11.3a. */
+    bool marginal = true;
     double lambda = 1.0;          ///< weight of the minimum-entropy term (per demonstration)
     double prior_sigma = 3.0;     ///< Gaussian prior on every weight; <= 0 = none
     double v_step = 2.0;          ///< mirror-ascent step on v (per unit of dJ/dv times N)
@@ -97,16 +103,24 @@ Expected<double> memtirl_objective(const TabularMdp &mdp, const std::vector<Traj
 
 /** Runs ME-MTIRL. result.objective is the score that chose the result (J with
  *  kLambda, the Dirichlet-process posterior score of docs/memtirl.md
- *  section 10 with kEvidence); result.gradient_norm is ||dJ/dtheta||_inf. */
+ *  section 11 with kEvidence); result.gradient_norm is ||dJ/dtheta||_inf. */
 Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
                                         const MemtirlOptions &options = {},
                                         const ProgressCallback &progress = {});
+
+/** The score memtirl_learn compares (J, or the evidence score), per
+ *  demonstration, of a given hard partition (assignment[i] = cluster of
+ *  demonstration i, clusters 0..D-1 all used), each cluster's parameters
+ *  fitted to its demonstrations. Tells a search failure (the true partition
+ *  scores higher than the result) from the criterion's preference. */
+Expected<double> memtirl_partition_score(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
+                                         const std::vector<int> &assignment, const MemtirlOptions &options = {});
 
 /** Maps MethodOptions (seed, max_clusters, max_iterations, params "lambda",
  *  "prior_sigma", "v_step", "restarts", "theta_iterations", "prune_mass",
  *  "gradient_tolerance", "assignment_tolerance", "objective_tolerance",
  *  "likelihood" (0 causal, 1 trajectory), "selection" (0 lambda, 1 evidence),
- *  "noise" (0/1), "noise_prior_mean", "noise_prior_sigma", "alpha") onto MemtirlOptions. */
+ *  "noise" (0/1), "noise_prior_mean", "noise_prior_sigma", "alpha", "marginal" (0/1)) onto MemtirlOptions. */
 Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &options);
 
 } // namespace memtirl::learner
