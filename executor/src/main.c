@@ -432,19 +432,30 @@ static int cond_run_changed(executor_t *st, const void *arg)
 }
 
 typedef struct idle_arg {
-    int32_t batch_id;
+    int32_t max_onion_id;
     int64_t run_id;
     int target_batches;
 } idle_arg_t;
+
+/* Highest onion id in the world state: the belt brings onions into the cell
+ * in id order, so a higher one is a new onion. */
+static int32_t max_onion_id(const executor_t *st)
+{
+    int32_t m = -1;
+    for (int i = 0; i < st->world.num_onions; ++i)
+        if (st->world.onions[i].id > m)
+            m = st->world.onions[i].id;
+    return m;
+}
 
 static int cond_claim_possible(executor_t *st, const void *arg)
 {
     const idle_arg_t *a = arg;
     if (a->target_batches > 0 && st->batches_this_run >= a->target_batches)
         return 1;
-    /* Onions never become unknown again, so only a new batch (or run) can
-     * bring a claimable one; waiting for it cannot spin. */
-    return st->world.run_id != a->run_id || st->world.batch_id != a->batch_id;
+    /* Onions never become unknown again, so only an onion entering the
+     * cell (or a new run) can bring a claimable one; waiting for it cannot spin. */
+    return st->world.run_id != a->run_id || max_onion_id(st) > a->max_onion_id;
 }
 
 /* Waits for the simulator after it went silent or restarted. */
@@ -582,11 +593,11 @@ static int refocus(executor_t *st)
     return id >= 0 ? 0 : -1;
 }
 
-/* Waits until a claim can find an onion, i.e. for the next batch. Never
- * records a step. */
+/* Waits until a claim can find an onion, i.e. for the belt to bring one into
+ * the cell. Never records a step. */
 static int idle_for_onions(executor_t *st, int target_batches)
 {
-    idle_arg_t a = {st->world.batch_id, st->world.run_id, target_batches};
+    idle_arg_t a = {max_onion_id(st), st->world.run_id, target_batches};
     int w = pump_until(st, cond_claim_possible, &a, st->opt.idle_timeout);
     if (w == W_TIMEOUT) {
         report(st, "no onion to claim for %.0f s", st->opt.idle_timeout);
@@ -640,7 +651,6 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         st->demo_active = 1;
     }
 
-    const int32_t batch_at_s = st->world.batch_id;
     const int64_t run_at_s = st->world.run_id;
     int replaced = 0;
     int a = ex_policy_action(b, s, &st->rng_policy, &replaced);
@@ -758,9 +768,9 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
     ex_focus_update(&st->focus, &st->world);
     if (ex_demo_append(&st->demo, a, s2) != 0) {
         char n1[96], n2[96];
-        if (st->world.batch_id != batch_at_s || st->world.run_id != run_at_s) {
-            /* the batch ended while the command was on its way */
-            info(st, "batch changed during %s: new segment", om_action_name(a));
+        if (st->world.run_id != run_at_s) {
+            /* the simulator was reset while the command was on its way */
+            info(st, "run changed during %s: new segment", om_action_name(a));
             resync(st);
             return STEP_BREAK;
         }

@@ -14,6 +14,8 @@
 #include "memtirl/proc.h"
 #include "memtirl/sim/sim.h"
 
+#define NSTATUS 7 /* arm_result_t.STATUS_OK .. STATUS_BUSY */
+
 typedef struct outcome {
     int tp, fp, fn, tn;
 } outcome_t;
@@ -26,10 +28,16 @@ typedef struct driver {
     int64_t next_id;
     int verbose;
     int roll_flag[2], roll_n[2]; /* [true quality]: predicted blemished / looked at */
+    /* outcomes of the macro-actions that move the arm, by ARM_RESULT status */
+    long status_n[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
 } driver_t;
 
 static const char *action_names[] = {"inspect", "roll", "pick", "place-conveyor", "place-bin",
                                      "claim-new", "claim-next"};
+/* As om_action_name() spells them: the failure file's keys. */
+static const char *mdp_action_names[] = {"InspectAfterPicking", "InspectWithoutPicking", "Pick",
+                                         "PlaceOnConveyor", "PlaceInBin", "ClaimNewOnion",
+                                         "ClaimNextInList"};
 
 static void collect(driver_t *d, int ev)
 {
@@ -61,6 +69,8 @@ static int run(driver_t *d, int action, int32_t target, int32_t *acted_on)
             }
         }
     }
+    if (res.status >= 0 && res.status < NSTATUS)
+        d->status_n[action][res.status]++;
     if (res.status == MEMTIRL_ARM_RESULT_T_STATUS_OK) {
         d->dur_sum[action] += res.duration;
         d->dur_n[action]++;
@@ -88,11 +98,11 @@ static int run(driver_t *d, int action, int32_t target, int32_t *acted_on)
     return res.status;
 }
 
-/* Nothing left to do in this batch: let it run out. */
-static void idle_to_next_batch(driver_t *d)
+/* Nothing to do now: let the belt bring more onions for a second. */
+static void idle_a_second(driver_t *d)
 {
-    const int32_t b = sim_batch_id(d->sim);
-    while (!sim_finished(d->sim) && sim_batch_id(d->sim) == b)
+    const double t_end = sim_time(d->sim) + 1.0;
+    while (!sim_finished(d->sim) && sim_time(d->sim) < t_end)
         collect(d, sim_step(d->sim));
 }
 
@@ -110,20 +120,17 @@ static void pick_inspect_place(driver_t *d)
 {
     while (!sim_finished(d->sim)) {
         int32_t id = -1;
-        const int32_t batch = sim_batch_id(d->sim);
         int st = run(d, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, -1, &id);
         if (st < 0)
             break;
         if (st != MEMTIRL_ARM_RESULT_T_STATUS_OK) {
-            idle_to_next_batch(d);
+            idle_a_second(d);
             continue;
         }
         if (run(d, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id, NULL) != MEMTIRL_ARM_RESULT_T_STATUS_OK)
             continue;
         if (run(d, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_AFTER_PICKING, -1, NULL) !=
             MEMTIRL_ARM_RESULT_T_STATUS_OK)
-            continue;
-        if (sim_batch_id(d->sim) != batch)
             continue;
         const int pred = prediction_of(d->sim, id);
         run(d, pred == MEMTIRL_ONION_T_PREDICTION_BLEMISHED ? MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN
@@ -135,17 +142,14 @@ static void pick_inspect_place(driver_t *d)
 static void roll_pick_place(driver_t *d)
 {
     while (!sim_finished(d->sim)) {
-        const int32_t rolled_in = sim_batch_id(d->sim);
         int st = run(d, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1, NULL);
         if (st < 0)
             break;
         if (st != MEMTIRL_ARM_RESULT_T_STATUS_OK) {
-            if (sim_batch_id(d->sim) == rolled_in) /* else: cut by the batch end, start over */
-                idle_to_next_batch(d);
+            idle_a_second(d);
             continue;
         }
-        const int32_t batch = sim_batch_id(d->sim);
-        while (!sim_finished(d->sim) && sim_batch_id(d->sim) == batch) {
+        while (!sim_finished(d->sim)) {
             int32_t id = -1;
             st = run(d, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEXT_IN_LIST, -1, &id);
             if (st != MEMTIRL_ARM_RESULT_T_STATUS_OK || id < 0)
@@ -154,6 +158,42 @@ static void roll_pick_place(driver_t *d)
                 continue;
             run(d, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN, -1, NULL);
         }
+    }
+}
+
+static const char *status_names[NSTATUS] = {"ok", "unreachable", "onion-gone", "collision",
+                                            "timeout", "invalid", "busy"};
+
+/* Per action: attempts, the share that failed, and the outcome distribution,
+ * next to the MDP's assumed failure probability. Bookkeeping claims (which
+ * move nothing) are listed too; INVALID and BUSY are the controller's
+ * mistakes, not physical failures, and are left out of the rate. */
+static void print_failures(long n[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS], FILE *fail_out)
+{
+    printf("  physical failure rate per macro-action (MDP assumes 5.0%%):\n");
+    for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a) {
+        long tried = 0, failed = 0;
+        for (int k = 0; k < MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND; ++k)
+            tried += n[a][k];
+        failed = tried - n[a][MEMTIRL_ARM_RESULT_T_STATUS_OK];
+        if (tried == 0)
+            continue;
+        if (a == MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION || a == MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEXT_IN_LIST) {
+            /* A claim moves nothing: onion-gone means nothing to claim yet. */
+            printf("    %-14s %6ld tries, bookkeeping:", action_names[a], tried);
+            for (int k = 0; k < NSTATUS; ++k)
+                if (n[a][k])
+                    printf(" %s %ld", status_names[k], n[a][k]);
+            printf("\n");
+            continue;
+        }
+        printf("    %-14s %6ld tries, %5.1f%% failed:", action_names[a], tried, 100.0 * failed / tried);
+        for (int k = 0; k < NSTATUS; ++k)
+            if (n[a][k])
+                printf(" %s %ld", status_names[k], n[a][k]);
+        printf("\n");
+        if (fail_out)
+            fprintf(fail_out, "%s %.6f %ld\n", mdp_action_names[a], (double)failed / tried, tried);
     }
 }
 
@@ -169,15 +209,20 @@ static void usage(FILE *f)
             "  --onions N         onions per batch (default 8)\n"
             "  --batch-window S   simulated seconds per batch (default: simulator default)\n"
             "  --behaviour B      pip, rpp or both (default both)\n"
+            "  --failures-out F   write each action's measured failure probability (both\n"
+            "                     behaviours pooled) to F, one 'ActionName p tries' per line\n"
+            "                     (the learner's --failure-probs reads it)\n"
             "  --verbose          print every macro-action\n"
             "  --help             this text\n"
-            "Exit codes: 0 ok, 64 bad option, 70 simulator failure.\n"
+            "Exit codes: 0 ok, 64 bad option, 70 simulator failure, 73 --failures-out not writable.\n"
             MT_EXIT_SEE_README "\n");
 }
 
 int main(int argc, char **argv)
 {
     int seeds = 10, verbose = 0, which = 3;
+    const char *failures_path = NULL;
+    static long all_n[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
     int64_t first = 1;
     sim_config_t cfg;
     sim_config_default(&cfg);
@@ -189,6 +234,7 @@ int main(int argc, char **argv)
                                          {"batch-window", required_argument, 0, 'w'},
                                          {"behaviour", required_argument, 0, 'B'},
                                          {"verbose", no_argument, 0, 'v'},
+                                         {"failures-out", required_argument, 0, 'F'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     int c, bad = 0;
@@ -208,6 +254,7 @@ int main(int argc, char **argv)
             }
             break;
         case 'v': verbose = 1; break;
+        case 'F': failures_path = optarg; break;
         case 'h': usage(stdout); return MT_EXIT_OK;
         default: usage(stderr); return MT_EXIT_USAGE;
         }
@@ -228,6 +275,8 @@ int main(int argc, char **argv)
         double dsum[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
         int rf[2] = {0, 0}, rn[2] = {0, 0};
         int dn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
+        long bn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
+        memset(bn, 0, sizeof bn);
         printf("%s, %d batches of %d onions, window %.1f s\n", b == 1 ? "pick-inspect-place" : "roll-pick-place",
                cfg.num_batches, cfg.onions_per_batch, cfg.batch_window);
         printf("  seed   TP  FP  FN  TN  precision  recall\n");
@@ -258,6 +307,9 @@ int main(int argc, char **argv)
                 dsum[a] += d.dur_sum[a], dn[a] += d.dur_n[a];
             for (int q = 0; q < 2; ++q)
                 rf[q] += d.roll_flag[q], rn[q] += d.roll_n[q];
+            for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
+                for (int k = 0; k < NSTATUS; ++k)
+                    bn[a][k] += d.status_n[a][k], all_n[a][k] += d.status_n[a][k];
             sim_destroy(d.sim);
         }
         printf("  mean  ");
@@ -277,7 +329,26 @@ int main(int argc, char **argv)
             printf("  after a roll: %.1f%% of blemished (n=%d) and %.1f%% of good onions (n=%d) "
                    "predicted blemished\n",
                    rn[1] ? 100.0 * rf[1] / rn[1] : 0.0, rn[1], rn[0] ? 100.0 * rf[0] / rn[0] : 0.0, rn[0]);
+        print_failures(bn, NULL);
         printf("\n");
+    }
+    if (which == 3) {
+        printf("both behaviours pooled\n");
+        FILE *fo = NULL;
+        if (failures_path && !(fo = fopen(failures_path, "w"))) {
+            fprintf(stderr, "memtirl-sim-calibrate: cannot write %s\n", failures_path);
+            sim_global_shutdown();
+            return MT_EXIT_CANTCREAT;
+        }
+        if (fo)
+            fprintf(fo, "# memtirl-sim-calibrate --seeds %d --first-seed %lld --batches %d: action failure-probability tries\n",
+                    seeds, (long long)first, cfg.num_batches);
+        print_failures(all_n, fo);
+        if (fo && fclose(fo) != 0) {
+            fprintf(stderr, "memtirl-sim-calibrate: cannot write %s\n", failures_path);
+            sim_global_shutdown();
+            return MT_EXIT_CANTCREAT;
+        }
     }
     sim_global_shutdown();
     return 0;

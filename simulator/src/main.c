@@ -264,12 +264,11 @@ static void on_sim_control(const lcm_recv_buf_t *rbuf, const char *channel, void
     case MEMTIRL_SIM_CONTROL_T_COMMAND_NEW_BATCH:
         if (sim_new_batch(a->sim) != 0) {
             a->control_rejected++;
-            app_error(a, "new batch refused: the run has finished");
+            app_error(a, "new batch refused: every batch is fed, or the feed still holds the last one");
             break;
         }
-        publish_batch(a);
-        if (!sim_finished(a->sim))
-            publish_truth(a);
+        /* The batch is fed upstream; its result follows when it is resolved. */
+        publish_truth(a);
         settle(a);
         publish_world_state(a);
         break;
@@ -324,10 +323,13 @@ static void usage(FILE *f)
             "  --paused                   start paused (SIM_CONTROL RESUME starts the clock)\n"
             "  --onions N                 onions per batch, 1..%d (default %d)\n"
             "  --blemished-ratio R        share of blemished onions in a batch, [0, 1] (default %.2f)\n"
-            "  --batch-window S           simulated seconds a batch stays on the belt, [1, 3600] (default %.1f)\n"
-            "  --batches N                number of batches, 0..10^9, 0 = unlimited (default 0); after the last\n"
-            "                             one the world is empty (at speed 0 the clock then stops)\n"
-            "  --belt-speed V             belt speed, m/s, [0, 0.05] (default %.3f)\n"
+            "  --batch-window S           simulated seconds between batches fed upstream, [1, 3600]\n"
+            "                             (default %.1f; longer if a batch is longer than the belt carries)\n"
+            "  --batches N                number of batches fed, 0..10^9, 0 = unlimited (default 0); the\n"
+            "                             run ends when the last one's BATCH_RESULT is out\n"
+            "  --belt-speed V             belt speed, m/s, [0.001, 0.05] (default %.3f)\n"
+            "  --bin-capacity N           onions the bin holds; a bin that might not take the next batch\n"
+            "                             is swapped for an empty one when that batch is fed, 1..64 (default %d)\n"
             "  --step S                   physics step, s, [0.0001, 0.01] (default %.3f)\n"
             "  --joint-speed-scale K      multiplies every joint velocity limit, [0.1, 5] (default %.1f)\n"
             "  --cartesian-speed V        gripper speed limit along paths, m/s, [0.02, 2] (default %.2f)\n"
@@ -366,13 +368,13 @@ static void usage(FILE *f)
             "  78  no bus key given, or the key file was refused (docs/security.md)\n"
             MT_EXIT_SEE_README "\n",
             (unsigned long long)d.seed, SIM_MAX_ONIONS_PER_BATCH, d.onions_per_batch, d.blemished_ratio,
-            d.batch_window, d.belt_speed, d.step, d.joint_speed_scale, d.cartesian_speed, d.blemish_min_deg,
+            d.batch_window, d.belt_speed, d.bin_capacity, d.step, d.joint_speed_scale, d.cartesian_speed, d.blemish_min_deg,
             d.blemish_max_deg, d.roll_view_cos, d.roll_min_visible, d.roll_miss_rate,
             d.roll_false_positive_rate, d.inspect_error_rate, d.octomap_resolution, d.octomap_period);
 }
 
 enum {
-    O_URL = 256, O_SEED, O_SPEED, O_PAUSED, O_ONIONS, O_RATIO, O_WINDOW, O_BATCHES, O_BELT, O_STEP,
+    O_URL = 256, O_SEED, O_SPEED, O_PAUSED, O_ONIONS, O_RATIO, O_WINDOW, O_BATCHES, O_BELT, O_BIN, O_STEP,
     O_JSCALE, O_CSPEED, O_BMIN, O_BMAX, O_VCOS, O_VMIN, O_MISS, O_FP, O_IERR, O_RES, O_MPER,
     O_MPUB, O_WRITE, O_NOPLAN, O_IDLE_RT, O_HELP, O_KEY, O_NOAUTH, O_MULTI
 };
@@ -389,6 +391,7 @@ int main(int argc, char **argv)
         {"batch-window", required_argument, 0, O_WINDOW},
         {"batches", required_argument, 0, O_BATCHES},
         {"belt-speed", required_argument, 0, O_BELT},
+        {"bin-capacity", required_argument, 0, O_BIN},
         {"step", required_argument, 0, O_STEP},
         {"joint-speed-scale", required_argument, 0, O_JSCALE},
         {"cartesian-speed", required_argument, 0, O_CSPEED},
@@ -439,7 +442,8 @@ int main(int argc, char **argv)
         case O_RATIO: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &cfg.blemished_ratio); break;
         case O_WINDOW: bad = mt_opt_double(PROG, name, v, 1, 3600, 0, &cfg.batch_window); break;
         case O_BATCHES: bad = mt_opt_int(PROG, name, v, 0, 1000000000, &cfg.num_batches); break;
-        case O_BELT: bad = mt_opt_double(PROG, name, v, 0, 0.05, 0, &cfg.belt_speed); break;
+        case O_BELT: bad = mt_opt_double(PROG, name, v, 0.001, 0.05, 0, &cfg.belt_speed); break;
+        case O_BIN: bad = mt_opt_int(PROG, name, v, 1, SIM_MAX_ONIONS, &cfg.bin_capacity); break;
         case O_STEP: bad = mt_opt_double(PROG, name, v, 1e-4, 0.01, 0, &cfg.step); break;
         case O_JSCALE: bad = mt_opt_double(PROG, name, v, 0.1, 5, 0, &cfg.joint_speed_scale); break;
         case O_CSPEED: bad = mt_opt_double(PROG, name, v, 0.02, 2, 0, &cfg.cartesian_speed); break;

@@ -36,6 +36,11 @@
 #define BIN_HY 0.10
 #define BIN_FLOOR 0.56
 #define BIN_TOP 0.75
+#define TABLE_TOP 0.54   /* under the bin and the arm's pedestal */
+#define CATCH_X0 0.45    /* the catch tray reaches under the belt's end */
+#define CATCH_LEN 0.45
+#define CATCH_FLOOR 0.40
+#define CATCH_TOP 0.74
 #define ARM_BX 0.0
 #define ARM_BY (-0.55)
 #define ARM_BZ 0.80
@@ -103,6 +108,10 @@ typedef struct onion {
     int pred_source;
     int was_inspected;
     int claimed;
+    int32_t batch;   /* the batch it arrived with */
+    int listed;      /* has entered the work cell: WORLD_STATE shows it */
+    int retired;     /* its batch was resolved by the timeout while it was on the belt */
+    double arrival;  /* simulated time its batch was fed */
     int sleeping;    /* riding the belt at rest: moved kinematically */
     int calm_checks; /* consecutive checks found at rest on the belt */
     double pick_xy[2];
@@ -156,20 +165,24 @@ struct sim {
     dGeomID ray;
     dJointGroupID contacts;
     dGeomID belt;
-    dGeomID statics[8];
+    dGeomID statics[20];
     int nstatics;
     obstacle_t obst[SIM_MAX_OBSTACLES];
     int nobst;
     arm_t arm;
 
-    /* batch */
-    int32_t batch_id;
+    /* the stream of batches */
+    int32_t batch_id;      /* the batch fed last */
+    int32_t resolved_id;   /* the batch whose BATCH_RESULT went out last */
     int32_t next_onion_id;
-    double batch_start;
-    onion_t onions[SIM_MAX_ONIONS_PER_BATCH];
+    double batch_start;    /* when the last batch was fed */
+    double next_feed;      /* when the next one will be */
+    double feed_interval;  /* max(window, the batch's length / belt speed) */
+    double feed_pitch;     /* spacing of a batch's columns along the belt */
+    onion_t onions[SIM_MAX_ONIONS];
     int nonions;
     int roll_done; /* a roll produced a list in this batch */
-    int32_t list[SIM_MAX_ONIONS_PER_BATCH];
+    int32_t list[SIM_MAX_ONIONS];
     int list_len;
     int32_t list_focus;
     int32_t focus;
@@ -201,8 +214,8 @@ struct sim {
     memtirl_arm_result_t result;
     char result_detail[160];
     sim_counters_t counters;
-    memtirl_onion_t ws_onions[SIM_MAX_ONIONS_PER_BATCH];
-    int32_t ws_list[SIM_MAX_ONIONS_PER_BATCH];
+    memtirl_onion_t ws_onions[SIM_MAX_ONIONS];
+    int32_t ws_list[SIM_MAX_ONIONS];
     memtirl_batch_result_t batch_result;
     int32_t br_id[SIM_MAX_ONIONS_PER_BATCH];
     int8_t br_blem[SIM_MAX_ONIONS_PER_BATCH], br_loc[SIM_MAX_ONIONS_PER_BATCH],
@@ -248,7 +261,7 @@ void sim_config_default(sim_config_t *c)
     c->blemished_ratio = 0.5;
     c->batch_window = 46.0;
     c->num_batches = 0;
-    c->belt_speed = 0.004;
+    c->belt_speed = 0.01;
     c->joint_speed_scale = 1.0;
     c->cartesian_speed = 0.35;
     c->blemish_min_deg = 35.0;
@@ -262,6 +275,7 @@ void sim_config_default(sim_config_t *c)
     c->octomap_period = 5.0;
     c->plan_with_octomap = 1;
     c->sleep_resting_onions = 1;
+    c->bin_capacity = 12;
 }
 
 int sim_config_validate(const sim_config_t *c, char *err, size_t n)
@@ -279,7 +293,9 @@ int sim_config_validate(const sim_config_t *c, char *err, size_t n)
     CHECK(c->blemished_ratio >= 0 && c->blemished_ratio <= 1, "blemished ratio must be in [0, 1]");
     CHECK(c->batch_window >= 1 && c->batch_window <= 3600, "batch window must be in [1, 3600] s");
     CHECK(c->num_batches >= 0, "batch count must be >= 0");
-    CHECK(c->belt_speed >= 0 && c->belt_speed <= 0.05, "belt speed must be in [0, 0.05] m/s");
+    CHECK(c->belt_speed >= 0.001 && c->belt_speed <= 0.05,
+          "belt speed must be in [0.001, 0.05] m/s (the belt feeds the batches)");
+    CHECK(c->bin_capacity >= 1 && c->bin_capacity <= SIM_MAX_ONIONS, "bin capacity must be in [1, 64]");
     CHECK(c->joint_speed_scale >= 0.1 && c->joint_speed_scale <= 5, "joint speed scale must be in [0.1, 5]");
     CHECK(c->cartesian_speed >= 0.02 && c->cartesian_speed <= 2, "cartesian speed must be in [0.02, 2] m/s");
     CHECK(c->blemish_min_deg >= 5 && c->blemish_max_deg <= 90 &&
@@ -532,26 +548,126 @@ static void onion_remove_body(sim_t *s, onion_t *o)
     o->alive = 0;
 }
 
-static void publish_truth(sim_t *s)
+static void fail_active(sim_t *s, int status, const char *why);
+
+/* Leaves the dynamics once at rest: onions in the bin's pile, the catch
+ * area or on the floor are only woken by a contact. */
+static void let_settle(onion_t *o)
 {
-    for (int i = 0; i < s->nonions; ++i) {
-        s->gt_id[i] = s->onions[i].id;
-        s->gt_blem[i] = (int8_t)s->onions[i].blemished;
-        s->gt_frac[i] = s->onions[i].blemished ? 0.5 * (1.0 - cos(s->onions[i].cap_half_angle)) : 0.0;
-    }
-    memset(&s->truth, 0, sizeof s->truth);
-    s->truth.run_id = s->run_id;
-    s->truth.batch_id = s->batch_id;
-    s->truth.num_onions = s->nonions;
-    s->truth.onion_id = s->gt_id;
-    s->truth.blemished = s->gt_blem;
-    s->truth.blemish_fraction = s->gt_frac;
-    s->events |= SIM_EV_BATCH_START;
+    dBodySetAutoDisableFlag(o->body, 1);
+    dBodySetAutoDisableLinearThreshold(o->body, 0.005);
+    dBodySetAutoDisableAngularThreshold(o->body, 0.02);
+    dBodySetAutoDisableSteps(o->body, 50);
 }
 
-static void spawn_batch(sim_t *s)
+/* Creates one onion body resting on the belt at (x, y). */
+static void spawn_onion(sim_t *s, onion_t *o, double x, double y)
+{
+    double axis[3], qv[3];
+    random_unit(&s->rng, axis);
+    random_unit(&s->rng, qv);
+    const double ang = 2.0 * M_PI * om_rng_uniform(&s->rng);
+    const double alpha = (s->cfg.blemish_min_deg + (s->cfg.blemish_max_deg - s->cfg.blemish_min_deg) *
+                                                       om_rng_uniform(&s->rng)) * M_PI / 180.0;
+    o->cap_half_angle = alpha;
+    make_cap(o->cap_pts, axis, alpha);
+    o->body = dBodyCreate(s->world);
+    body_sphere_mass(o->body, ONION_MASS, SIM_ONION_RADIUS);
+    dBodySetPosition(o->body, x, y, SIM_BELT_TOP + SIM_ONION_RADIUS + 0.0005);
+    dQuaternion qq;
+    dQFromAxisAndAngle(qq, qv[0], qv[1], qv[2], ang);
+    dBodySetQuaternion(o->body, qq);
+    dBodySetLinearVel(o->body, s->cfg.belt_speed, 0, 0);
+    /* Damping stands in for air and the belt's give; it keeps a struck
+     * onion from rolling for ever without changing the belt-speed rest state. */
+    dBodySetAngularDamping(o->body, 0.02);
+    o->geom = dCreateSphere(s->space, SIM_ONION_RADIUS);
+    dGeomSetBody(o->geom, o->body);
+    dGeomSetCategoryBits(o->geom, CAT_ONION);
+    dGeomSetCollideBits(o->geom, COLL_ONION);
+    o->alive = 1;
+    o->location = MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR;
+    o->prediction = MEMTIRL_ONION_T_PREDICTION_UNKNOWN;
+}
+
+static int onion_resolved(const sim_t *s, const onion_t *o) { return o->batch <= s->resolved_id; }
+
+/* Frees pool entries of resolved batches until @p need are free: caught and
+ * dropped onions first (the catch area is emptied), then the bin's. */
+static void pool_make_room(sim_t *s, int need)
+{
+    for (int pass = 0; pass < 2 && SIM_MAX_ONIONS - s->nonions < need; ++pass) {
+        int k = 0, freed = 0;
+        for (int i = 0; i < s->nonions; ++i) {
+            onion_t *o = &s->onions[i];
+            const int drop = SIM_MAX_ONIONS - s->nonions + freed < need && onion_resolved(s, o) &&
+                             s->held != o->id &&
+                             (pass == 1 || o->location != MEMTIRL_ONION_T_LOCATION_IN_BIN);
+            if (drop) {
+                onion_remove_body(s, o);
+                freed++;
+                continue;
+            }
+            if (k != i)
+                s->onions[k] = *o;
+            k++;
+        }
+        s->nonions = k;
+    }
+}
+
+/* A bin that might not take another batch is swapped for an empty one: its
+ * onions leave the world (their locations stay IN_BIN). */
+static void bin_swap_if_full(sim_t *s)
+{
+    int in_bin = 0;
+    for (int i = 0; i < s->nonions; ++i)
+        in_bin += s->onions[i].alive && s->onions[i].location == MEMTIRL_ONION_T_LOCATION_IN_BIN;
+    if (in_bin == 0 || in_bin + s->cfg.onions_per_batch <= s->cfg.bin_capacity)
+        return;
+    for (int i = 0; i < s->nonions; ++i)
+        if (s->onions[i].location == MEMTIRL_ONION_T_LOCATION_IN_BIN)
+            onion_remove_body(s, &s->onions[i]);
+    s->counters.bin_swaps++;
+}
+
+/* Column spacing along the belt and the interval between batches: a batch
+ * is two rows of columns at most 11 cm apart, squeezed to what the belt
+ * carries in one window but never under 8 cm (an onion plus 1 cm); a batch
+ * too long for the window stretches the interval instead. */
+static void feed_layout(sim_t *s)
+{
+    const int cols = (s->cfg.onions_per_batch + 1) / 2;
+    const double travel = s->cfg.belt_speed * s->cfg.batch_window;
+    s->feed_pitch = fmax(0.08, fmin(0.11, travel / cols));
+    s->feed_interval = fmax(s->cfg.batch_window, cols * s->feed_pitch / s->cfg.belt_speed);
+}
+
+/* Spawns a batch: the first one lies in the work cell at the start, every
+ * later one is fed onto the belt upstream of it and carried in. */
+static int spawn_batch(sim_t *s, int initial)
 {
     const int n = s->cfg.onions_per_batch;
+    const int cols = (n + 1) / 2;
+    const double pitch = initial ? 0.11 : s->feed_pitch;
+    /* Initial: from x = -0.32 for up to four columns, never upstream of
+     * -0.50 (inside the cell for any --onions). Fed: the batch's most
+     * downstream column just upstream of the cell, or of the batch fed
+     * before it if that one has not entered yet. */
+    double x_first = SIM_BELT_X_MIN - SIM_ONION_RADIUS - 0.02;
+    for (int i = 0; i < s->nonions; ++i) {
+        const onion_t *o = &s->onions[i];
+        if (o->alive && !o->listed)
+            x_first = fmin(x_first, dBodyGetPosition(o->body)[0] - pitch);
+    }
+    const double x0 = initial ? fmax(-0.50, -0.32 - 0.11 * (cols > 4 ? cols - 4 : 0))
+                              : x_first - (cols - 1) * pitch;
+    if (x0 < SIM_FEED_X_MIN + SIM_ONION_RADIUS + 0.02)
+        return -1; /* the feed is still busy with the batch before */
+    bin_swap_if_full(s);
+    pool_make_room(s, n);
+    if (SIM_MAX_ONIONS - s->nonions < n)
+        return -1; /* the belt is full of unresolved onions: try again later */
     const int nb = (int)lround(n * s->cfg.blemished_ratio);
     int blem[SIM_MAX_ONIONS_PER_BATCH];
     for (int i = 0; i < n; ++i)
@@ -563,88 +679,101 @@ static void spawn_batch(sim_t *s)
         blem[j] = t;
     }
     s->batch_id++;
+    s->counters.batches_fed++;
     s->batch_start = s->t;
-    s->nonions = n;
-    s->roll_done = 0;
-    s->list_len = 0;
-    s->list_focus = -1;
-    s->focus = -1;
-    const int cols = (n + 1) / 2;
+    s->next_feed = s->t + s->feed_interval;
+    /* x jitter that never lets two onions of a row touch. */
+    const double jit = fmin(0.03, pitch - 2 * SIM_ONION_RADIUS - 0.005);
     for (int i = 0; i < n; ++i) {
-        onion_t *o = &s->onions[i];
+        onion_t *o = &s->onions[s->nonions + i];
         memset(o, 0, sizeof *o);
         o->id = s->next_onion_id++;
         o->blemished = blem[i];
+        o->batch = s->batch_id;
+        o->arrival = s->t;
+        o->listed = initial;
         const int col = i / 2, row = i % 2;
-        const double x = -0.32 - 0.11 * (cols > 4 ? cols - 4 : 0) + 0.11 * col +
-                         0.03 * (om_rng_uniform(&s->rng) - 0.5);
+        const double x = x0 + pitch * col + jit * (om_rng_uniform(&s->rng) - 0.5);
         const double y = (row ? 0.075 : -0.075) + 0.03 * (om_rng_uniform(&s->rng) - 0.5);
-        double axis[3], qv[3];
-        random_unit(&s->rng, axis);
-        random_unit(&s->rng, qv);
-        const double ang = 2.0 * M_PI * om_rng_uniform(&s->rng);
-        const double alpha =
-            (s->cfg.blemish_min_deg + (s->cfg.blemish_max_deg - s->cfg.blemish_min_deg) *
-                                          om_rng_uniform(&s->rng)) * M_PI / 180.0;
-        o->cap_half_angle = alpha;
-        make_cap(o->cap_pts, axis, alpha);
-        o->body = dBodyCreate(s->world);
-        body_sphere_mass(o->body, ONION_MASS, SIM_ONION_RADIUS);
-        dBodySetPosition(o->body, x, y, SIM_BELT_TOP + SIM_ONION_RADIUS + 0.0005);
-        dQuaternion qq;
-        dQFromAxisAndAngle(qq, qv[0], qv[1], qv[2], ang);
-        dBodySetQuaternion(o->body, qq);
-        dBodySetLinearVel(o->body, s->cfg.belt_speed, 0, 0);
-        /* Damping stands in for air and the belt's give; it keeps a struck
-         * onion from rolling for ever without changing the belt-speed rest state. */
-        dBodySetAngularDamping(o->body, 0.02);
-        o->geom = dCreateSphere(s->space, SIM_ONION_RADIUS);
-        dGeomSetBody(o->geom, o->body);
-        dGeomSetCategoryBits(o->geom, CAT_ONION);
-        dGeomSetCollideBits(o->geom, COLL_ONION);
-        o->alive = 1;
-        o->location = MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR;
-        o->prediction = MEMTIRL_ONION_T_PREDICTION_UNKNOWN;
+        spawn_onion(s, o, x, y);
+        s->gt_id[i] = o->id;
+        s->gt_blem[i] = (int8_t)o->blemished;
+        s->gt_frac[i] = o->blemished ? 0.5 * (1.0 - cos(o->cap_half_angle)) : 0.0;
     }
-    publish_truth(s);
+    s->nonions += n;
+    memset(&s->truth, 0, sizeof s->truth);
+    s->truth.run_id = s->run_id;
+    s->truth.batch_id = s->batch_id;
+    s->truth.num_onions = n;
+    s->truth.onion_id = s->gt_id;
+    s->truth.blemished = s->gt_blem;
+    s->truth.blemish_fraction = s->gt_frac;
+    s->events |= SIM_EV_BATCH_START;
+    return 0;
 }
 
-static void fail_active(sim_t *s, int status, const char *why);
-
-static void end_batch(sim_t *s)
+/* A batch is done when every onion of it is in the bin or has left the belt
+ * (and is not held), or when it is older than the belt needs to carry an
+ * onion from the feed past the end plus two minutes (an onion the arm keeps
+ * placing back upstream). */
+static int batch_done(const sim_t *s, int32_t b)
 {
-    if (s->busy)
-        fail_active(s, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE, "batch ended");
+    int open = 0;
+    double arrival = s->t;
     for (int i = 0; i < s->nonions; ++i) {
+        const onion_t *o = &s->onions[i];
+        if (o->batch != b)
+            continue;
+        arrival = o->arrival;
+        open += s->held == o->id || (o->location != MEMTIRL_ONION_T_LOCATION_IN_BIN &&
+                                     o->location != MEMTIRL_ONION_T_LOCATION_GONE);
+    }
+    const double limit = (SIM_BELT_X_MAX - SIM_FEED_X_MIN) / s->cfg.belt_speed + 120.0;
+    return open == 0 || s->t - arrival > limit;
+}
+
+/* Publishes the BATCH_RESULT of the oldest unresolved batch once it is done. */
+static void resolve_batches(sim_t *s)
+{
+    const int32_t b = s->resolved_id + 1;
+    if (b > s->batch_id || !batch_done(s, b))
+        return;
+    int k = 0;
+    for (int i = 0; i < s->nonions && k < SIM_MAX_ONIONS_PER_BATCH; ++i) {
         onion_t *o = &s->onions[i];
-        s->br_id[i] = o->id;
-        s->br_blem[i] = (int8_t)o->blemished;
-        s->br_loc[i] = o->location;
-        s->br_pred[i] = o->prediction;
-        s->br_insp[i] = (int8_t)o->was_inspected;
-        onion_remove_body(s, o);
+        if (o->batch != b)
+            continue;
+        s->br_id[k] = o->id;
+        s->br_blem[k] = (int8_t)o->blemished;
+        s->br_loc[k] = o->location;
+        s->br_pred[k] = o->prediction;
+        s->br_insp[k] = (int8_t)o->was_inspected;
+        o->retired = 1;
+        k++;
     }
     memset(&s->batch_result, 0, sizeof s->batch_result);
     s->batch_result.run_id = s->run_id;
-    s->batch_result.batch_id = s->batch_id;
-    s->batch_result.num_onions = s->nonions;
+    s->batch_result.batch_id = b;
+    s->batch_result.num_onions = k;
     s->batch_result.onion_id = s->br_id;
     s->batch_result.blemished = s->br_blem;
     s->batch_result.final_location = s->br_loc;
     s->batch_result.final_prediction = s->br_pred;
     s->batch_result.was_inspected = s->br_insp;
-    s->held = -1;
+    s->resolved_id = b;
     s->counters.batches_completed++;
     s->events |= SIM_EV_BATCH_END;
-    if (s->cfg.num_batches > 0 && s->counters.batches_completed >= s->cfg.num_batches) {
+    if (s->cfg.num_batches > 0 && s->counters.batches_completed >= s->cfg.num_batches)
         s->finished = 1;
-        s->nonions = 0;
-        s->roll_done = 0;
-        s->list_len = 0;
-        s->list_focus = s->focus = -1;
+}
+
+/* Feeds the next batch when its time has come (and there is room). */
+static void feed_batches(sim_t *s)
+{
+    if (s->cfg.num_batches > 0 && s->batch_id >= s->cfg.num_batches)
         return;
-    }
-    spawn_batch(s);
+    if (s->t >= s->next_feed - 1e-9)
+        spawn_batch(s, 0);
 }
 
 static void destroy_world(sim_t *s)
@@ -668,6 +797,7 @@ static int build_world(sim_t *s, uint64_t seed)
     s->steps = 0;
     s->finished = 0;
     s->batch_id = 0;
+    s->resolved_id = 0;
     s->next_onion_id = 0;
     s->nonions = 0;
     s->nstatics = 0;
@@ -696,9 +826,26 @@ static int build_world(sim_t *s, uint64_t seed)
     dWorldSetQuickStepNumIterations(s->world, 10);
     dWorldSetContactMaxCorrectingVel(s->world, 0.5);
     dWorldSetContactSurfaceLayer(s->world, 0.0002);
-    s->belt = add_static_box(s, 0.5 * (SIM_BELT_X_MIN + SIM_BELT_X_MAX), 0.0,
-                             SIM_BELT_TOP - 0.5 * BELT_THICK, SIM_BELT_X_MAX - SIM_BELT_X_MIN,
+    /* The belt runs from the feed upstream of the cell to its end at
+     * SIM_BELT_X_MAX, where onions fall into the catch area. */
+    s->belt = add_static_box(s, 0.5 * (SIM_FEED_X_MIN + SIM_BELT_X_MAX), 0.0,
+                             SIM_BELT_TOP - 0.5 * BELT_THICK, SIM_BELT_X_MAX - SIM_FEED_X_MIN,
                              2 * SIM_BELT_HALF_WIDTH, BELT_THICK, CAT_BELT);
+    /* Floor, the table under the arm and the bin, the arm's pedestal, and
+     * the catch area: a tray below the belt's end with three walls. */
+    dGeomID floor_plane = dCreatePlane(s->space, 0, 0, 1, 0);
+    dGeomSetCategoryBits(floor_plane, CAT_STATIC);
+    dGeomSetCollideBits(floor_plane, COLL_WORLD);
+    add_static_box(s, -0.15, -0.53, TABLE_TOP - 0.02, 1.2, 0.62, 0.04, CAT_STATIC);
+    add_static_box(s, ARM_BX, ARM_BY, 0.5 * (TABLE_TOP + ARM_BZ), 0.14, 0.14, ARM_BZ - TABLE_TOP - 0.002,
+                   CAT_STATIC);
+    add_static_box(s, CATCH_X0 + 0.5 * CATCH_LEN, 0.0, CATCH_FLOOR - 0.01, CATCH_LEN, 0.5, 0.02, CAT_STATIC);
+    add_static_box(s, CATCH_X0 + CATCH_LEN + 0.005, 0.0, 0.5 * (CATCH_FLOOR + CATCH_TOP), 0.01, 0.5,
+                   CATCH_TOP - CATCH_FLOOR, CAT_STATIC);
+    add_static_box(s, CATCH_X0 + 0.5 * CATCH_LEN, -0.255, 0.5 * (CATCH_FLOOR + CATCH_TOP), CATCH_LEN, 0.01,
+                   CATCH_TOP - CATCH_FLOOR, CAT_STATIC);
+    add_static_box(s, CATCH_X0 + 0.5 * CATCH_LEN, 0.255, 0.5 * (CATCH_FLOOR + CATCH_TOP), CATCH_LEN, 0.01,
+                   CATCH_TOP - CATCH_FLOOR, CAT_STATIC);
     const double wall = 0.01, hz = 0.5 * (BIN_TOP - BIN_FLOOR);
     add_static_box(s, BIN_X, BIN_Y, BIN_FLOOR - 0.01, 2 * BIN_HX + 2 * wall, 2 * BIN_HY + 2 * wall,
                    0.02, CAT_BIN);
@@ -711,7 +858,8 @@ static int build_world(sim_t *s, uint64_t seed)
     dGeomSetCollideBits(s->ray, COLL_RAY);
     dGeomRaySetClosestHit(s->ray, 1);
     build_arm(s);
-    spawn_batch(s);
+    feed_layout(s);
+    spawn_batch(s, 1);
     return 0;
 }
 
@@ -896,10 +1044,11 @@ static uint64_t cap_seen_mask(const onion_t *o, const double cam[3], double view
     return m;
 }
 
+/* On the belt inside the work cell, of a batch not yet resolved. */
 static int on_conveyor(const onion_t *o)
 {
-    return o->alive && (o->location == MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR ||
-                        o->location == MEMTIRL_ONION_T_LOCATION_PLACED);
+    return o->alive && o->listed && !o->retired &&
+           (o->location == MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR || o->location == MEMTIRL_ONION_T_LOCATION_PLACED);
 }
 
 /* The overhead camera after a roll: every onion on the belt not already
@@ -1306,7 +1455,8 @@ int sim_command(sim_t *s, int64_t id, int action, int32_t target, memtirl_arm_re
             double best = -1e9;
             for (int i = 0; i < s->nonions; ++i) {
                 onion_t *c = &s->onions[i];
-                if (!c->alive || c->location != MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR || c->claimed)
+                if (!on_conveyor(c) || c->location != MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR || c->claimed ||
+                    !onion_is_reachable(c))
                     continue;
                 const double score = dBodyGetPosition(c->body)[0] +
                                      (c->prediction == MEMTIRL_ONION_T_PREDICTION_UNKNOWN ? 10.0 : 0.0);
@@ -1420,8 +1570,10 @@ int sim_command(sim_t *s, int64_t id, int action, int32_t target, memtirl_arm_re
             plan_dwell(s, 0.2, EV_RELEASE_BIN);
             plan_dwell(s, 0.5, EV_BIN_CHECK);
         } else {
-            /* Back where it was picked, carried on by the belt since. */
-            double x = held->pick_xy[0] + s->cfg.belt_speed * (s->t - held->pick_time);
+            /* Back where it was picked, carried on by the belt since, but
+             * never past 10 cm before the belt's end. */
+            double x = fmin(held->pick_xy[0] + s->cfg.belt_speed * (s->t - held->pick_time),
+                            SIM_BELT_X_MAX - 0.1);
             double y = held->pick_xy[1];
             const double cand[5][2] = {{0, 0}, {-0.08, 0}, {0.08, 0}, {0, -2 * y}, {-0.16, 0}};
             int ok = 0;
@@ -1510,8 +1662,7 @@ static int fire_event(sim_t *s, int ev, const char **why)
         }
         dGeomSetCategoryBits(o->geom, CAT_ONION);
         dGeomSetCollideBits(o->geom, COLL_ONION);
-        dBodySetLinearVel(o->body, 0, 0, 0);
-        dBodySetAngularVel(o->body, 0, 0, 0);
+        /* The onion leaves with the velocity the gripper gave it. */
         s->held = -1;
         if (ev == EV_RELEASE_PLACE)
             o->location = MEMTIRL_ONION_T_LOCATION_PLACED;
@@ -1524,13 +1675,13 @@ static int fire_event(sim_t *s, int ev, const char **why)
         const dReal *p = dBodyGetPosition(o->body);
         if (fabs(p[0] - BIN_X) < BIN_HX && fabs(p[1] - BIN_Y) < BIN_HY && p[2] < BIN_TOP) {
             o->location = MEMTIRL_ONION_T_LOCATION_IN_BIN;
-            /* Binned onions leave the dynamics: the world stays small. */
-            onion_remove_body(s, o);
+            let_settle(o); /* it joins the pile and leaves the dynamics at rest */
             return 0;
         }
         *why = "onion missed the bin";
         o->location = MEMTIRL_ONION_T_LOCATION_GONE;
-        onion_remove_body(s, o);
+        s->counters.onions_dropped++;
+        let_settle(o);
         return MEMTIRL_ARM_RESULT_T_STATUS_COLLISION;
     }
     case EV_INSPECT: {
@@ -1600,6 +1751,13 @@ static void arm_control(sim_t *s)
             goto motors;
         }
         seg_t *g = &s->segs[s->iseg];
+        if (g->track && s->held < 0) {
+            const onion_t *tgt = find_onion(s, s->cmd_target);
+            if (!tgt || !on_conveyor(tgt)) {
+                fail_active(s, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE, "onion left the belt during the approach");
+                goto motors;
+            }
+        }
         if (!s->seg_started) {
             s->seg_started = 1;
             s->seg_t0 = s->t;
@@ -1727,6 +1885,8 @@ static int onion_disturbed(const sim_t *s, const onion_t *o)
 {
     const dReal *p = dBodyGetPosition(o->body);
     const dReal *pp = dBodyGetPosition(s->arm.body[NJ - 1]);
+    if (p[0] > SIM_BELT_X_MAX - SIM_ONION_RADIUS)
+        return 1; /* about to tip over the belt's end */
     /* The palm moves at most 5 mm between two checks (10 steps): a 3 cm
      * margin around its footprint wakes an onion before it is touched. */
     if (fabs(pp[0] - p[0]) < PALM_HX + SIM_ONION_RADIUS + 0.03 &&
@@ -1772,20 +1932,48 @@ static void update_sleep(sim_t *s, onion_t *o)
     }
 }
 
+/* Bookkeeping of where every loose onion is: entering the cell, falling off
+ * the belt's end (the catch area) or its side, landing in the bin. */
 static void check_onions(sim_t *s)
 {
     for (int i = 0; i < s->nonions; ++i) {
         onion_t *o = &s->onions[i];
-        if (!o->alive || s->held == o->id || o->location == MEMTIRL_ONION_T_LOCATION_IN_BIN)
+        if (!o->alive || s->held == o->id)
             continue;
-        update_sleep(s, o);
         const dReal *p = dBodyGetPosition(o->body);
-        const int in_bin_box = fabs(p[0] - BIN_X) < BIN_HX + 0.02 && fabs(p[1] - BIN_Y) < BIN_HY + 0.02;
-        if (in_bin_box)
-            continue; /* falling into the bin: EV_BIN_CHECK decides */
-        if (p[0] > SIM_BELT_X_MAX || p[2] < SIM_BELT_TOP - 0.05) {
+        if (!isfinite(p[0]) || !isfinite(p[2]) || p[2] < SIM_ONION_RADIUS - 0.01) {
+            /* Through the floor: a physics failure, counted, never hidden. */
+            s->counters.onions_impossible++;
             o->location = MEMTIRL_ONION_T_LOCATION_GONE;
             onion_remove_body(s, o);
+            continue;
+        }
+        if (o->location == MEMTIRL_ONION_T_LOCATION_IN_BIN || o->location == MEMTIRL_ONION_T_LOCATION_GONE)
+            continue;
+        if (!o->listed && p[0] >= SIM_WINDOW_X_MIN)
+            o->listed = 1;
+        update_sleep(s, o);
+        const int in_bin_box = fabs(p[0] - BIN_X) < BIN_HX + 0.02 && fabs(p[1] - BIN_Y) < BIN_HY + 0.02;
+        if (in_bin_box) {
+            /* Falling into the bin: EV_BIN_CHECK decides for the arm's
+             * release; anything else that lands inside is in the bin. */
+            if (!s->busy || s->cmd_target != o->id) {
+                if (p[2] < BIN_TOP && fabs(p[0] - BIN_X) < BIN_HX && fabs(p[1] - BIN_Y) < BIN_HY) {
+                    o->location = MEMTIRL_ONION_T_LOCATION_IN_BIN;
+                    let_settle(o);
+                }
+            }
+            continue;
+        }
+        if (p[0] > SIM_BELT_X_MAX + 0.5 * SIM_ONION_RADIUS || p[2] < SIM_BELT_TOP - 0.05) {
+            if (p[0] > SIM_BELT_X_MAX)
+                s->counters.onions_caught++;
+            else
+                s->counters.onions_dropped++;
+            o->location = MEMTIRL_ONION_T_LOCATION_GONE;
+            o->sleeping = 0;
+            dBodyEnable(o->body);
+            let_settle(o);
         }
     }
 }
@@ -1793,8 +1981,8 @@ static void check_onions(sim_t *s)
 int sim_step(sim_t *s)
 {
     s->events = 0;
-    if (!s->finished && s->nonions > 0 && s->t - s->batch_start >= s->cfg.batch_window - 1e-9)
-        end_batch(s);
+    if (!s->finished)
+        feed_batches(s);
     arm_measure(s);
     s->arm_hit = 0;
     dSpaceCollide(s->space, s, near_cb);
@@ -1815,8 +2003,10 @@ int sim_step(sim_t *s)
     }
     s->steps++;
     s->t = s->steps * s->cfg.step;
-    if (s->steps % 10 == 0)
+    if (s->steps % 10 == 0) {
         check_onions(s);
+        resolve_batches(s);
+    }
     if (s->t >= s->next_ws_pub - 1e-9) {
         s->events |= SIM_EV_WORLD_STATE;
         s->next_ws_pub += WORLD_STATE_PERIOD;
@@ -1830,10 +2020,9 @@ int sim_step(sim_t *s)
 
 int sim_new_batch(sim_t *s)
 {
-    if (s->finished)
+    if (s->finished || (s->cfg.num_batches > 0 && s->batch_id >= s->cfg.num_batches))
         return -1;
-    end_batch(s);
-    return 0;
+    return spawn_batch(s, 0);
 }
 
 const memtirl_arm_result_t *sim_last_result(const sim_t *s) { return &s->result; }
@@ -1844,6 +2033,13 @@ void sim_gripper_position(const sim_t *s, double p[3])
 {
     const dReal *pp = dBodyGetPosition(s->arm.body[NJ - 1]);
     p[0] = pp[0], p[1] = pp[1], p[2] = pp[2] - 0.5 * PALM_T;
+}
+
+/* WORLD_STATE shows the onions of unresolved batches that entered the cell,
+ * and the held one. */
+static int onion_shown(const sim_t *s, const onion_t *o)
+{
+    return s->held == o->id || (o->listed && !onion_resolved(s, o));
 }
 
 static int8_t list_status(const sim_t *s)
@@ -1867,7 +2063,8 @@ void sim_world_state(sim_t *s, memtirl_world_state_t *m)
     m->sim_utime = (int64_t)llround(s->t * 1e6);
     m->run_id = s->run_id;
     m->batch_id = s->batch_id;
-    m->batch_time_left = s->finished ? 0.0 : fmax(0.0, s->cfg.batch_window - (s->t - s->batch_start));
+    const int more = !s->finished && (s->cfg.num_batches == 0 || s->batch_id < s->cfg.num_batches);
+    m->batch_time_left = more ? fmax(0.0, s->next_feed - s->t) : 0.0; /* until the next batch is fed */
     m->arm_busy = (int8_t)s->busy;
     m->active_command_id = s->cmd_id;
     sim_gripper_position(s, m->gripper_position);
@@ -1882,10 +2079,12 @@ void sim_world_state(sim_t *s, memtirl_world_state_t *m)
     }
     m->list_length = k;
     m->blemished_list = s->ws_list;
-    m->num_onions = s->nonions;
+    int shown = 0;
     for (int i = 0; i < s->nonions; ++i) {
         const onion_t *o = &s->onions[i];
-        memtirl_onion_t *w = &s->ws_onions[i];
+        if (!onion_shown(s, o))
+            continue;
+        memtirl_onion_t *w = &s->ws_onions[shown++];
         memset(w, 0, sizeof *w);
         w->id = o->id;
         if (o->alive) {
@@ -1897,6 +2096,7 @@ void sim_world_state(sim_t *s, memtirl_world_state_t *m)
         w->location = o->location;
         w->prediction = o->prediction;
     }
+    m->num_onions = shown;
     m->onions = s->ws_onions;
 }
 
@@ -1916,7 +2116,8 @@ int sim_onion_ids(const sim_t *s, int32_t *ids, int cap)
 {
     int n = 0;
     for (int i = 0; i < s->nonions && n < cap; ++i)
-        ids[n++] = s->onions[i].id;
+        if (onion_shown(s, &s->onions[i]))
+            ids[n++] = s->onions[i].id;
     return n;
 }
 

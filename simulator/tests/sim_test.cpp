@@ -221,13 +221,25 @@ TEST(MacroActions, FailuresHaveTheRightReason)
     ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, all[2], &r), 0);
     ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, all[3], &r), 1);
     EXPECT_EQ(r.status, MEMTIRL_ARM_RESULT_T_STATUS_BUSY);
-    // The onion vanishes (batch ends) during the pick.
+    // The onion leaves the belt (over its end, into the catch area) during
+    // the approach. (Batches no longer vanish: onions leave physically.)
     steps(s, 0.5);
-    ASSERT_EQ(sim_new_batch(s), 0);
-    EXPECT_EQ(sim_last_result(s)->status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    ASSERT_EQ(sim_onion_set_position(s, all[2], SIM_BELT_X_MAX + 0.03, 0.0), 0);
+    memtirl_arm_result_t gone{};
+    for (int k = 0; k < 5000 && !(sim_step(s) & SIM_EV_RESULT); ++k) {
+    }
+    gone = *sim_last_result(s);
+    EXPECT_EQ(gone.status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE) << gone.detail;
     EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, all[2]).status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
-    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, all[4]).status,
+    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, all[2]).status,
               MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    // It fell into the catch area and stays in the world.
+    steps(s, 2.0);
+    double p[3];
+    ASSERT_EQ(sim_onion_pose(s, all[2], p, nullptr, nullptr), 0);
+    EXPECT_GT(p[0], SIM_BELT_X_MAX);
+    EXPECT_LT(p[2], SIM_BELT_TOP - 0.2);
+    EXPECT_EQ(sim_counters(s)->onions_caught, 1);
 }
 
 TEST(MacroActions, RollRotatesOnionsAndMakesAList)
@@ -289,38 +301,101 @@ TEST(MacroActions, RollRotatesOnionsAndMakesAList)
     EXPECT_EQ(ws.list_status, MEMTIRL_WORLD_STATE_T_LIST_UNAVAILABLE);
 }
 
-TEST(Batches, WindowEndsTheBatchAndTheNextAppears)
+// The stream: the first batch lies in the cell, the next is fed upstream
+// and carried in, onions that nobody takes fall off the belt's end into the
+// catch area, and a batch's result goes out once all its onions are
+// resolved. Nothing vanishes.
+TEST(Batches, FedUpstreamCarriedInAndCaughtAtTheEnd)
 {
     sim_config_t c = config(2);
-    c.batch_window = 2.0;
+    c.belt_speed = 0.03;
+    c.batch_window = 20.0;
     c.num_batches = 2;
     SimPtr sim(c);
     const auto first = ids(sim.s);
+    ASSERT_EQ(first.size(), 8u);
     EXPECT_EQ(sim_ground_truth(sim.s)->batch_id, 1);
     int ends = 0, starts = 0;
-    while (sim_time(sim.s) < 4.5) {
+    std::vector<int32_t> second;
+    while (sim_time(sim.s) < 90.0 && !sim_finished(sim.s)) {
         const int ev = sim_step(sim.s);
-        ends += (ev & SIM_EV_BATCH_END) != 0;
         starts += (ev & SIM_EV_BATCH_START) != 0;
+        if (ev & SIM_EV_BATCH_START) {
+            EXPECT_NEAR(sim_time(sim.s), 20.0, 0.01);
+            const memtirl_ground_truth_t *g = sim_ground_truth(sim.s);
+            second.assign(g->onion_id, g->onion_id + g->num_onions);
+            // Fed upstream of the cell: not yet shown.
+            for (auto id : second) {
+                double p[3];
+                ASSERT_EQ(sim_onion_pose(sim.s, id, p, nullptr, nullptr), 0);
+                EXPECT_LT(p[0], SIM_WINDOW_X_MIN);
+            }
+            EXPECT_EQ(ids(sim.s).size(), 8u);
+        }
         if (ev & SIM_EV_BATCH_END) {
+            ends++;
             const memtirl_batch_result_t *b = sim_last_batch_result(sim.s);
+            EXPECT_EQ(b->batch_id, ends);
             EXPECT_EQ(b->num_onions, 8);
             int blem = 0;
             for (int i = 0; i < b->num_onions; ++i) {
                 blem += b->blemished[i];
-                EXPECT_EQ(b->final_location[i], MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR);
+                EXPECT_EQ(b->final_location[i], MEMTIRL_ONION_T_LOCATION_GONE);
+                double p[3];
+                ASSERT_EQ(sim_onion_pose(sim.s, b->onion_id[i], p, nullptr, nullptr), 0) << "still in the world";
+                EXPECT_TRUE(p[0] > SIM_BELT_X_MAX || p[2] < SIM_BELT_TOP) << "off the belt's end";
             }
             EXPECT_EQ(blem, 4);
         }
     }
-    EXPECT_EQ(ends, 2);
     EXPECT_EQ(starts, 1);
+    EXPECT_EQ(ends, 2);
     EXPECT_TRUE(sim_finished(sim.s));
     EXPECT_EQ(sim_batch_id(sim.s), 2);
-    EXPECT_EQ(sim_onion_pose(sim.s, first[0], nullptr, nullptr, nullptr), -1);
+    EXPECT_EQ(sim_counters(sim.s)->onions_caught, 16);
+    EXPECT_EQ(sim_counters(sim.s)->onions_impossible, 0);
+    EXPECT_TRUE(ids(sim.s).empty());
+    // Every onion lies in the catch tray (x 0.45-0.90, floor at z = 0.40),
+    // none through it.
+    steps(sim.s, 3.0);
+    for (int32_t id = 0; id < 16; ++id) {
+        double p[3];
+        ASSERT_EQ(sim_onion_pose(sim.s, id, p, nullptr, nullptr), 0);
+        EXPECT_GT(p[0], 0.45);
+        EXPECT_LT(p[0], 0.90);
+        EXPECT_NEAR(p[2], 0.40 + SIM_ONION_RADIUS, 0.08) << "onion " << id;
+        EXPECT_GT(p[2], 0.40 + SIM_ONION_RADIUS - 0.005) << "onion " << id;
+    }
 }
 
-TEST(MacroActions, PlaceAndRollFailWhenTheOnionsVanish)
+// Any allowed --onions fits on the belt, in the cell at the start and in the
+// feed (16 used to spawn four onions past the belt's upstream end).
+TEST(Batches, EveryAllowedBatchSizeFits)
+{
+    for (int n : {1, 8, 13, 16}) {
+        sim_config_t c = config(5);
+        c.onions_per_batch = n;
+        c.batch_window = 46.0;
+        SimPtr sim(c);
+        ASSERT_EQ(ids(sim.s).size(), static_cast<size_t>(n));
+        ASSERT_EQ(sim_new_batch(sim.s), 0);
+        steps(sim.s, 1.0);
+        const auto shown = ids(sim.s);
+        EXPECT_EQ(shown.size(), static_cast<size_t>(n)) << n << " onions";
+        const int32_t last = sim_ground_truth(sim.s)->onion_id[n - 1];
+        for (int32_t id = 0; id <= last; ++id) {
+            double p[3];
+            ASSERT_EQ(sim_onion_pose(sim.s, id, p, nullptr, nullptr), 0) << n << " onions, onion " << id;
+            EXPECT_NEAR(p[2], SIM_BELT_TOP + SIM_ONION_RADIUS, 3e-3) << n << " onions, onion " << id;
+            EXPECT_GT(p[0], SIM_FEED_X_MIN);
+            EXPECT_LT(p[0], SIM_BELT_X_MAX);
+        }
+    }
+}
+
+// A new batch does not take the held onion away (it used to vanish with its
+// batch): the arm places it and rolls as usual.
+TEST(MacroActions, HeldOnionSurvivesTheNextBatch)
 {
     SimPtr sim(config(4));
     sim_t *s = sim.s;
@@ -329,22 +404,14 @@ TEST(MacroActions, PlaceAndRollFailWhenTheOnionsVanish)
     memtirl_arm_result_t r;
     ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1, &r), 0);
     steps(s, 0.5);
-    ASSERT_EQ(sim_new_batch(s), 0); // the held onion disappears with its batch
-    EXPECT_EQ(sim_last_result(s)->status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
+    ASSERT_EQ(sim_new_batch(s), 0);
+    for (int k = 0; k < 60000 && !(sim_step(s) & SIM_EV_RESULT); ++k) {
+    }
+    EXPECT_EQ(sim_last_result(s)->status, OK) << sim_last_result(s)->detail;
     memtirl_world_state_t ws;
     sim_world_state(s, &ws);
     EXPECT_EQ(ws.held_onion, -1);
-    // Placing the vanished onion now: it is gone, and nothing is held.
-    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, id).status,
-              MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
-    EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1).status,
-              MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
-    // A roll cut by the batch end.
-    ASSERT_EQ(sim_command(s, g_id++, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1, &r), 0);
-    steps(s, 1.0);
-    ASSERT_EQ(sim_new_batch(s), 0);
-    EXPECT_EQ(sim_last_result(s)->status, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);
-    // The arm still works in the new batch.
+    EXPECT_EQ(onion_in(ws, id)->location, MEMTIRL_ONION_T_LOCATION_PLACED);
     EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
 }
 
@@ -373,8 +440,10 @@ TEST(MacroActions, RollFailsWithNoOnions)
 {
     sim_config_t c = config();
     c.num_batches = 1;
+    c.belt_speed = 0.05;
     SimPtr sim(c);
-    ASSERT_EQ(sim_new_batch(sim.s), 0);
+    EXPECT_EQ(sim_new_batch(sim.s), -1) << "the only batch is fed";
+    steps(sim.s, 25.0); // all of it rides off the belt's end
     EXPECT_TRUE(sim_finished(sim.s));
     EXPECT_EQ(run(sim.s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status,
               MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE);

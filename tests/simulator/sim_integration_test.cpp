@@ -514,14 +514,18 @@ TEST(SimProcess, BatchesPublishTruthAndResults)
     BatchLog log;
     memtirl_bus_subscribe(bus.auth(), bus.lcm(), "GROUND_TRUTH", on_truth, &log);
     memtirl_bus_subscribe(bus.auth(), bus.lcm(), "BATCH_RESULT", on_batch, &log);
-    // A window far longer than the test: every batch end comes from NEW_BATCH.
-    Process sim(sim_args(bus, {"--speed", "0", "--batch-window", "3000", "--batches", "3", "--onions", "6"}),
+    // A window far longer than the test: batches 2 and 3 are fed by NEW_BATCH
+    // (a fourth is refused), and each result goes out once the fast belt has
+    // carried all of its onions off the end into the catch area.
+    Process sim(sim_args(bus, {"--speed", "0", "--batch-window", "3000", "--batches", "3", "--onions", "6",
+                               "--belt-speed", "0.05"}),
                 log_path("batches"));
     ASSERT_TRUE(bus.wait_for([&] { return bus.status.n > 0 && !log.truth_batches.empty(); }, 15));
-    for (size_t k = 1; k <= 3; ++k) {
+    for (size_t k = 2; k <= 3; ++k) {
         bus.send_control(MEMTIRL_SIM_CONTROL_T_COMMAND_NEW_BATCH);
-        ASSERT_TRUE(bus.wait_for([&] { return log.result_batches.size() >= k; }, 10));
+        ASSERT_TRUE(bus.wait_for([&] { return log.truth_batches.size() >= k; }, 10));
     }
+    ASSERT_TRUE(bus.wait_for([&] { return log.result_batches.size() >= 3; }, 30));
     ASSERT_TRUE(bus.wait_for([&] { return bus.ws.num_onions == 0; }, 5)) << "the run should be over";
     ASSERT_GE(log.truth_batches.size(), 3u);
     for (size_t i = 0; i < 3; ++i) {

@@ -32,6 +32,9 @@ extern "C" {
 #endif
 
 #define SIM_MAX_ONIONS_PER_BATCH 16
+/* Onion bodies the world keeps at once: several batches on the belt, the
+ * bin's pile and the catch area (bounded by WORLD_STATE's 64). */
+#define SIM_MAX_ONIONS 64
 #define SIM_MAX_OBSTACLES 4
 
 /** Everything a run depends on besides the seed; sim_config_default() gives
@@ -41,7 +44,7 @@ typedef struct sim_config {
     double step;                 /* physics step, s */
     int onions_per_batch;        /* 1..SIM_MAX_ONIONS_PER_BATCH */
     double blemished_ratio;      /* share of blemished onions in a batch, [0, 1] */
-    double batch_window;         /* simulated seconds a batch stays */
+    double batch_window;         /* simulated seconds between batch arrivals (at least) */
     int num_batches;             /* 0 = unlimited */
     double belt_speed;           /* m/s */
     double joint_speed_scale;    /* multiplies every joint velocity limit */
@@ -59,6 +62,7 @@ typedef struct sim_config {
     double octomap_period;       /* simulated seconds between full map updates */
     int plan_with_octomap;       /* 0: clearance from the known table only (for tests) */
     int sleep_resting_onions;    /* move onions at rest on the belt kinematically (speed) */
+    int bin_capacity;            /* onions the bin holds before it is swapped for an empty one */
 } sim_config_t;
 
 void sim_config_default(sim_config_t *cfg);
@@ -97,7 +101,7 @@ int sim_command(sim_t *sim, int64_t command_id, int action, int32_t target,
                 memtirl_arm_result_t *res);
 /** The result of the macro-action that finished last (detail owned by sim). */
 const memtirl_arm_result_t *sim_last_result(const sim_t *sim);
-/** Ends the current batch now and spawns the next (SIM_CONTROL NEW_BATCH). */
+/** Feeds the next batch now, upstream (SIM_CONTROL NEW_BATCH); -1 when all are fed. */
 int sim_new_batch(sim_t *sim);
 
 /**
@@ -122,23 +126,28 @@ typedef struct sim_counters {
     int64_t batches_completed;
     int64_t octomap_updates;
     int64_t collisions;
+    int64_t batches_fed;
+    int64_t onions_caught;     /* fell off the belt's end into the catch area */
+    int64_t onions_dropped;    /* fell off elsewhere (side of the belt, the gripper) */
+    int64_t bin_swaps;         /* full bins replaced by an empty one */
+    int64_t onions_impossible; /* found inside a body or below the floor: a physics bug */
 } sim_counters_t;
 
 double sim_time(const sim_t *sim);
 int64_t sim_run_id(const sim_t *sim);
 uint64_t sim_seed(const sim_t *sim);
 int32_t sim_batch_id(const sim_t *sim);
-/** 1 after the last of cfg.num_batches batches ended. */
+/** 1 after the last of cfg.num_batches batches was resolved (BATCH_RESULT). */
 int sim_finished(const sim_t *sim);
 int sim_arm_busy(const sim_t *sim);
 const sim_counters_t *sim_counters(const sim_t *sim);
 const sim_config_t *sim_config(const sim_t *sim);
 sim_octomap_t *sim_map(sim_t *sim);
 
-/** Number of onions in the current batch and their ids. */
+/** Ids of the onions WORLD_STATE shows (in the work cell, batch not yet resolved). */
 int sim_onion_ids(const sim_t *sim, int32_t *ids, int cap);
 /** Pose of onion @p id: position p[3], quaternion q[4] (w,x,y,z), velocity v[3]
- *  (any may be NULL). Returns 0, or -1 for an onion not in the current batch. */
+ *  (any may be NULL). Returns 0, or -1 for an onion without a body. */
 int sim_onion_pose(const sim_t *sim, int32_t id, double *p, double *q, double *v);
 /** Moves onion @p id to rest at (x, y) on the belt (tests). */
 int sim_onion_set_position(sim_t *sim, int32_t id, double x, double y);
@@ -167,8 +176,10 @@ void sim_arm_joint_angles(const sim_t *sim, double q[5]);
 
 /* Layout constants (world frame), used by tests and documented in docs/. */
 #define SIM_BELT_TOP 0.80
-#define SIM_BELT_X_MIN -0.60
-#define SIM_BELT_X_MAX 0.60
+#define SIM_BELT_X_MIN -0.60 /* the belt's stretch inside the work cell (the map) */
+#define SIM_BELT_X_MAX 0.60  /* the belt's end: beyond it onions fall into the catch area */
+#define SIM_FEED_X_MIN -1.60 /* upstream end of the belt, where batches are fed */
+#define SIM_WINDOW_X_MIN -0.55 /* an onion enters the work cell (WORLD_STATE) here */
 #define SIM_BELT_HALF_WIDTH 0.20
 #define SIM_ONION_RADIUS 0.035
 
