@@ -48,6 +48,12 @@ void mdp_file_free(mdp_file_t *m)
 
 int mdp_file_from_onion(mdp_file_t *m, const double *start, double discount, int32_t horizon)
 {
+    return mdp_file_from_onion_with(m, start, discount, horizon, NULL);
+}
+
+int mdp_file_from_onion_with(mdp_file_t *m, const double *start, double discount, int32_t horizon,
+                             const om_params_t *params)
+{
     memset(m, 0, sizeof(*m));
     m->num_states = OM_NUM_STATES;
     m->num_actions = OM_NUM_ACTIONS;
@@ -74,7 +80,7 @@ int mdp_file_from_onion(mdp_file_t *m, const double *start, double discount, int
         m->state_names[s] = dup_str(om_state_name(s, buf, sizeof(buf)));
         for (int a = 0; a < OM_NUM_ACTIONS; ++a) {
             om_outcome_t out[OM_MAX_OUTCOMES];
-            int n = om_transition(s, a, out);
+            int n = om_transition_with(params, s, a, out);
             if (n < 0)
                 continue;
             mdp_file_row_t *r = &m->rows[m->num_rows++];

@@ -129,12 +129,62 @@ static void add_outcome(om_outcome_t *out, int *n, const om_state_t *f, double p
     ++*n;
 }
 
+void om_params_default(om_params_t *p)
+{
+    for (int a = 0; a < OM_NUM_ACTIONS; ++a)
+        p->fail[a] = 1.0 - OM_P_SUCCESS;
+}
+
+int om_params_read(const char *path, om_params_t *p, char *err, unsigned long errlen)
+{
+    om_params_default(p);
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        snprintf(err, errlen, "%s: cannot open", path);
+        return -1;
+    }
+    char line[256];
+    int lineno = 0, rc = 0;
+    while (rc == 0 && fgets(line, sizeof line, f)) {
+        ++lineno;
+        char *c = strchr(line, '#');
+        if (c)
+            *c = 0;
+        char name[64];
+        double prob;
+        long tries;
+        char extra;
+        int n = sscanf(line, " %63s %lf %ld %c", name, &prob, &tries, &extra);
+        if (n == EOF)
+            continue; /* blank or comment */
+        int a = n >= 1 ? om_action_from_name(name) : -1;
+        if (n < 2 || n > 3 || a < 0 || !(prob >= 0.0 && prob <= 1.0)) {
+            snprintf(err, errlen, "%s:%d: expected 'ActionName probability [tries]' with a known action and "
+                                  "a probability in [0, 1]", path, lineno);
+            rc = -1;
+            break;
+        }
+        p->fail[a] = prob < OM_FAIL_MIN ? OM_FAIL_MIN : (prob > OM_FAIL_MAX ? OM_FAIL_MAX : prob);
+    }
+    if (rc == 0 && ferror(f)) {
+        snprintf(err, errlen, "%s: read error", path);
+        rc = -1;
+    }
+    fclose(f);
+    return rc;
+}
+
 int om_transition(int s, int a, om_outcome_t out[OM_MAX_OUTCOMES])
+{
+    return om_transition_with(NULL, s, a, out);
+}
+
+int om_transition_with(const om_params_t *p, int s, int a, om_outcome_t out[OM_MAX_OUTCOMES])
 {
     om_state_t f;
     if (!om_action_admissible(s, a) || om_state_decode(s, &f) != 0)
         return -1;
-    const double ok = OM_P_SUCCESS;
+    const double ok = p ? 1.0 - p->fail[a] : OM_P_SUCCESS;
     int n = 0;
     om_state_t g = f;
     switch (a) {

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <set>
 #include <vector>
 
@@ -311,6 +313,69 @@ TEST(OnionMdp, PublishedWeightsGiveTheTwoBehaviours)
     EXPECT_EQ(reachable(rpp, OM_START_CONVEYOR_EMPTY_LIST).size(), 24u);
     EXPECT_EQ(reachable(pip, OM_START_CONVEYOR).size(), 44u);
     EXPECT_EQ(reachable(rpp, OM_START_CONVEYOR).size(), 42u);
+}
+
+// Failure probabilities as a parameter: the default is the paper's model,
+// a measured set changes exactly the no-op mass of each action.
+TEST(OnionMdpParams, DefaultIsThePapersAndEachActionHasItsOwn)
+{
+    om_params_t p;
+    om_params_default(&p);
+    for (int s = 0; s < OM_NUM_STATES; ++s) {
+        for (int a = 0; a < OM_NUM_ACTIONS; ++a) {
+            om_outcome_t x[OM_MAX_OUTCOMES], y[OM_MAX_OUTCOMES];
+            const int n = om_transition(s, a, x);
+            ASSERT_EQ(om_transition_with(&p, s, a, y), n);
+            ASSERT_EQ(om_transition_with(nullptr, s, a, y), n);
+            for (int k = 0; k < n; ++k) {
+                EXPECT_EQ(x[k].next_state, y[k].next_state);
+                EXPECT_DOUBLE_EQ(x[k].prob, y[k].prob);
+            }
+        }
+    }
+    for (int a = 0; a < OM_NUM_ACTIONS; ++a)
+        p.fail[a] = 0.01 * (a + 1);
+    for (int s = 0; s < OM_NUM_STATES; ++s) {
+        for (int a = 0; a < OM_NUM_ACTIONS; ++a) {
+            om_outcome_t y[OM_MAX_OUTCOMES];
+            const int n = om_transition_with(&p, s, a, y);
+            if (n < 0)
+                continue;
+            double sum = 0, stay = 0;
+            for (int k = 0; k < n; ++k) {
+                sum += y[k].prob;
+                if (y[k].next_state == s)
+                    stay += y[k].prob;
+            }
+            EXPECT_NEAR(sum, 1.0, 1e-12);
+            if (n > 1) { // else the intended outcome is s itself (a claim that changes no factor)
+                EXPECT_NEAR(stay, 0.01 * (a + 1), 1e-12) << "state " << s << " action " << a;
+            }
+        }
+    }
+}
+
+TEST(OnionMdpParams, ReadsTheCalibrationFileAndNamesTheBadLine)
+{
+    const std::string path = ::testing::TempDir() + "failures.txt";
+    FILE *f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fprintf(f, "# measured\nPick 0.08 500\n\nPlaceInBin 0 120\nInspectWithoutPicking 0.9\n");
+    std::fclose(f);
+    om_params_t p;
+    char err[256] = "";
+    ASSERT_EQ(om_params_read(path.c_str(), &p, err, sizeof err), 0) << err;
+    EXPECT_DOUBLE_EQ(p.fail[OM_ACT_PICK], 0.08);
+    EXPECT_DOUBLE_EQ(p.fail[OM_ACT_PLACE_IN_BIN], OM_FAIL_MIN) << "a failure seen once must stay possible";
+    EXPECT_DOUBLE_EQ(p.fail[OM_ACT_INSPECT_WITHOUT_PICKING], OM_FAIL_MAX);
+    EXPECT_DOUBLE_EQ(p.fail[OM_ACT_CLAIM_NEW_ONION], 1.0 - OM_P_SUCCESS) << "unnamed: the paper's";
+    f = std::fopen(path.c_str(), "w");
+    std::fprintf(f, "Pick 0.08\nGrab 0.1\n");
+    std::fclose(f);
+    EXPECT_EQ(om_params_read(path.c_str(), &p, err, sizeof err), -1);
+    EXPECT_NE(std::string(err).find(":2:"), std::string::npos) << err;
+    EXPECT_EQ(om_params_read((path + ".missing").c_str(), &p, err, sizeof err), -1);
+    std::remove(path.c_str());
 }
 
 }  // namespace

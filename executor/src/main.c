@@ -139,6 +139,7 @@ typedef struct executor {
     int64_t steps, commands_sent, results_timed_out, results_failed, retries;
     int64_t inadmissible_actions, onions_vanished, sim_restarts, demonstrations_published;
     int64_t models_rejected, messages_rejected, unmodelled, resyncs, demonstrations_dropped;
+    int64_t focus_handovers; /* failed steps whose onion left, continued with an equal one */
     int64_t wire_rejected[MEMTIRL_WIRE_NUM_COUNTERS]; /* by memtirl_wire_reason_t - 1 */
     mt_log_t log; /* errors for EXECUTOR_STATUS, printed at most once a second unless --verbose */
 } executor_t;
@@ -593,6 +594,25 @@ static int refocus(executor_t *st)
     return id >= 0 ? 0 : -1;
 }
 
+/* After a failed step whose onion left the belt: a new focus like the one
+ * lost (a listed onion for a listed one); 0 when its state equals @p s. */
+static int hand_over_focus(executor_t *st, int s)
+{
+    om_state_t f;
+    om_state_decode(s, &f);
+    int32_t id = -1;
+    if (f.prediction == OM_PRED_BLEMISHED && f.list == OM_LIST_NOT_EMPTY && st->world.held_onion < 0)
+        id = ex_next_in_list(&st->world, -1);
+    if (id >= 0) {
+        ex_focus_set(&st->focus, id, 1);
+        ex_focus_update(&st->focus, &st->world);
+    } else if (refocus(st) != 0) {
+        return -1;
+    }
+    int s2;
+    return ex_map_state(&st->world, &st->focus, &st->inspected, &s2) == EX_MAP_OK && s2 == s ? 0 : -1;
+}
+
 /* Waits until a claim can find an onion, i.e. for the belt to bring one into
  * the cell. Never records a step. */
 static int idle_for_onions(executor_t *st, int target_batches)
@@ -629,10 +649,14 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
             st->onions_vanished++;
         if (m == EX_MAP_INCONSISTENT)
             report(st, "world state is no MDP state (focus %d)", st->focus.id);
-        if (st->demo_active)
-            resync(st);
-        if (refocus(st) != 0)
+        /* The MDP's state is about an onion, not a particular one: if the
+         * new focus has the factors of the last recorded state, the segment
+         * goes on (checked below); else it ends there. */
+        if (refocus(st) != 0) {
+            if (st->demo_active)
+                resync(st);
             return idle_for_onions(st, target_batches);
+        }
         m = ex_map_state(&st->world, &st->focus, &st->inspected, &s);
         if (m != EX_MAP_OK) {
             /* wait for a newer world rather than spin on an inconsistent one */
@@ -744,6 +768,10 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
 
     if (result_ok && (a == OM_ACT_CLAIM_NEW_ONION || a == OM_ACT_CLAIM_NEXT_IN_LIST)) {
         ex_focus_set(&st->focus, claimed, claimed_from_list);
+    } else if (result_ok && a == OM_ACT_PLACE_IN_BIN && st->focus.id == st->result_target) {
+        /* Its batch may be resolved (and the onion no longer shown) before
+         * the next world state: the bin is absorbing, so it stays there. */
+        st->focus.last_location = OM_ONION_IN_BIN;
     } else if (result_ok && a == OM_ACT_INSPECT_AFTER_PICKING) {
         ex_inspected_add(&st->inspected, st->focus.id);
     } else if (result_ok && a == OM_ACT_INSPECT_WITHOUT_PICKING) {
@@ -755,13 +783,29 @@ static int run_step(executor_t *st, const ex_behaviour_t *b, int target_batches)
         else if ((next = ex_pick_new_onion(&st->world, &st->inspected, &st->rng_target)) >= 0)
             ex_focus_set(&st->focus, next, 0);
     }
-    int s2;
+    int s2 = -1;
     m = ex_map_state(&st->world, &st->focus, &st->inspected, &s2);
     if (m != EX_MAP_OK) {
+        s2 = -1;
         if (m == EX_MAP_FOCUS_GONE)
             st->onions_vanished++;
-        resync(st);
-        return STEP_BREAK;
+        /* A failed action whose onion left the belt meanwhile (over the
+         * end, during the approach) is the MDP's no-op if another onion
+         * with the same factors can take the focus: the state is about an
+         * onion, not a particular one. Anything else ends the segment. */
+        const int same = !result_ok && m == EX_MAP_FOCUS_GONE && hand_over_focus(st, s) == 0;
+        if (same)
+            s2 = s;
+        if (!same) {
+            char n1[96], n2[96];
+            info(st, "focus lost after %s (%s): %s, then %s", om_action_name(a), result_ok ? "ok" : "failed",
+                 om_state_name(s, n1, sizeof n1),
+                 ex_map_state(&st->world, &st->focus, &st->inspected, &s2) == EX_MAP_OK
+                     ? om_state_name(s2, n2, sizeof n2) : "no onion");
+            resync(st);
+            return STEP_BREAK;
+        }
+        st->focus_handovers++;
     }
     if (a == OM_ACT_PICK && f.onion == OM_ONION_PLACED && result_ok)
         st->outcome.pick_place_cycles++;
@@ -1295,10 +1339,10 @@ out:
     fprintf(stderr,
             "memtirl-executor: steps %" PRId64 ", commands %" PRId64 ", demonstrations %" PRId64
             ", result timeouts %" PRId64 ", failed %" PRId64 ", unmodelled %" PRId64
-            ", resyncs %" PRId64 ", simulator restarts %" PRId64 ", inadmissible %" PRId64
-            ", rejected %" PRId64 "\n",
+            ", resyncs %" PRId64 ", focus handovers %" PRId64 ", simulator restarts %" PRId64
+            ", inadmissible %" PRId64 ", rejected %" PRId64 "\n",
             st.steps, st.commands_sent, st.demonstrations_published, st.results_timed_out,
-            st.results_failed, st.unmodelled, st.resyncs, st.sim_restarts,
+            st.results_failed, st.unmodelled, st.resyncs, st.focus_handovers, st.sim_restarts,
             st.inadmissible_actions, st.messages_rejected);
     return rc;
 }

@@ -189,13 +189,13 @@ Expected<TabularMdp> load_mdp(const std::string &path)
     return m;
 }
 
-Expected<TabularMdp> onion_mdp(int start_mode, double discount, int horizon)
+Expected<TabularMdp> onion_mdp(int start_mode, double discount, int horizon, const om_params_t *failures)
 {
     double start[OM_NUM_STATES];
     if (om_start_distribution(start_mode, start) != 0)
         return Status::invalid("unknown start mode " + std::to_string(start_mode));
     mdp_file_t f;
-    if (mdp_file_from_onion(&f, start, discount, horizon) != 0)
+    if (mdp_file_from_onion_with(&f, start, discount, horizon, failures) != 0)
         return Status::error(ErrorCode::kInternal, "cannot build the onion MDP (out of memory?)");
     Expected<TabularMdp> m = mdp_from_file(f);
     mdp_file_free(&f);

@@ -276,6 +276,7 @@ int main(int argc, char **argv)
         int rf[2] = {0, 0}, rn[2] = {0, 0};
         int dn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
         long bn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
+        long caught = 0, dropped = 0, slipped = 0, swaps = 0, impossible = 0;
         memset(bn, 0, sizeof bn);
         printf("%s, %d batches of %d onions, window %.1f s\n", b == 1 ? "pick-inspect-place" : "roll-pick-place",
                cfg.num_batches, cfg.onions_per_batch, cfg.batch_window);
@@ -307,6 +308,9 @@ int main(int argc, char **argv)
                 dsum[a] += d.dur_sum[a], dn[a] += d.dur_n[a];
             for (int q = 0; q < 2; ++q)
                 rf[q] += d.roll_flag[q], rn[q] += d.roll_n[q];
+            const sim_counters_t *sc = sim_counters(d.sim);
+            caught += sc->onions_caught, dropped += sc->onions_dropped, slipped += sc->onions_slipped;
+            swaps += sc->bin_swaps, impossible += sc->onions_impossible;
             for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
                 for (int k = 0; k < NSTATUS; ++k)
                     bn[a][k] += d.status_n[a][k], all_n[a][k] += d.status_n[a][k];
@@ -330,6 +334,9 @@ int main(int argc, char **argv)
                    "predicted blemished\n",
                    rn[1] ? 100.0 * rf[1] / rn[1] : 0.0, rn[1], rn[0] ? 100.0 * rf[0] / rn[0] : 0.0, rn[0]);
         print_failures(bn, NULL);
+        printf("  onions caught at the belt's end %ld, dropped elsewhere %ld, slipped off the cup %ld; "
+               "bin swaps %ld; in an impossible pose (inside the belt, under the floor) %ld\n",
+               caught, dropped, slipped, swaps, impossible);
         printf("\n");
     }
     if (which == 3) {

@@ -70,6 +70,15 @@
 #define MAP_Z1 1.50
 #define CLEAR_MARGIN 0.04   /* gripper and held onion stay this far above anything */
 #define ROLL_PRESS 0.004    /* palm bottom this far below the onion tops during a roll */
+/* Suction cup at the palm's bottom centre: it pulls a held onion with up to
+ * SUCTION_N (about five times its weight) while the seal holds, i.e. while
+ * the onion's surface is within SEAL_GAP of the cup and its centre within
+ * SEAL_R of the cup's axis (the pull fades towards that edge); past either
+ * the onion is lost. A grasp seals only within SEAL_GRASP_R. */
+#define SUCTION_N 8.0
+#define SEAL_GAP 0.005
+#define SEAL_R 0.022
+#define SEAL_GRASP_R 0.015
 #define CAP_POINTS 64
 #define NJ 5
 #define MAX_SEGS 40
@@ -86,11 +95,14 @@ enum {
     CAT_ONION = 16,
     CAT_PALM = 32,
     CAT_HELD = 64,
-    CAT_RAY = 128
+    CAT_RAY = 128,
+    CAT_UPPER = 256 /* upper arm: the one link the gripper could fold into */
 };
 #define COLL_WORLD (CAT_ONION | CAT_PALM | CAT_HELD | CAT_RAY)
 #define COLL_ONION (CAT_BELT | CAT_STATIC | CAT_BIN | CAT_OBST | CAT_ONION | CAT_PALM | CAT_HELD | CAT_RAY)
 #define COLL_ARM (CAT_BELT | CAT_STATIC | CAT_BIN | CAT_OBST | CAT_ONION)
+#define COLL_GRIPPER (COLL_ARM | CAT_UPPER)
+#define COLL_HELD (COLL_GRIPPER | CAT_PALM)
 #define COLL_RAY (CAT_BELT | CAT_STATIC | CAT_BIN | CAT_OBST | CAT_ONION)
 
 enum { PRED_SRC_NONE, PRED_SRC_ROLL, PRED_SRC_INSPECT };
@@ -145,7 +157,8 @@ typedef struct arm {
     double fmax[NJ];
     dGeomID palm;
     dGeomID links[3]; /* collision capsules of upper arm, forearm, wrist link */
-    dJointID grasp; /* fixed joint to the held onion, or 0 */
+    int suction;    /* the cup is on: it pulls the held onion */
+    double ierr[NJ]; /* integral of the joint position error (PI loop) */
     int braked;     /* idle and settled: bodies disabled, brakes on */
     int idle_steps;
 } arm_t;
@@ -358,13 +371,28 @@ int sim_arm_ik(const double p[3], double roll, double q[5])
 }
 
 /* IK that keeps the base yaw and palm yaw continuous with a previous solution. */
+/* Joint position limits (rad): base yaw, shoulder, elbow (elbow up), wrist
+ * pitch, and the palm's roll, which may turn a full turn and a half either
+ * way (inspection turns alternate in direction, so it never winds up). The
+ * hinges' own stops sit 0.1 rad outside, for what the controller overshoots. */
+static const double Q_LO[NJ] = {-2.8, -0.3, -2.95, -2.2, -3 * M_PI};
+static const double Q_HI[NJ] = {2.8, 2.7, -0.1, 1.4, 3 * M_PI};
+
+static int within_limits(const double q[NJ])
+{
+    for (int j = 0; j < NJ; ++j)
+        if (q[j] < Q_LO[j] || q[j] > Q_HI[j])
+            return 0;
+    return 1;
+}
+
 static int ik_near(const double p[3], double roll, const double qprev[NJ], double q[NJ])
 {
     if (sim_arm_ik(p, roll, q) != 0)
         return -1;
     q[0] = qprev[0] + wrap_pi(q[0] - qprev[0]);
     q[4] = qprev[4] + wrap_pi(q[4] - qprev[4]);
-    return 0;
+    return within_limits(q) ? 0 : -1;
 }
 
 /* ---- world construction ------------------------------------------------ */
@@ -412,9 +440,9 @@ static void build_arm(sim_t *s)
         a->body[i] = dBodyCreate(s->world);
         dBodySetPosition(a->body[i], centres[i][0], centres[i][1], centres[i][2]);
         body_sphere_mass(a->body[i], masses[i], 0.05);
-        /* The controller compensates gravity, as the real arm's does, so the
-         * motors only track the path. */
-        dBodySetGravityMode(a->body[i], 0);
+        /* Gravity acts on the links: the velocity-controlled motors carry it
+         * within their torque limits (dParamFMax), as a PD loop with gravity
+         * feed-forward would; a load beyond them makes the joints lag. */
         a->q_init[i] = q[i];
         a->q[i] = q[i];
         a->raw_prev[i] = 0.0;
@@ -431,6 +459,13 @@ static void build_arm(sim_t *s)
             dJointSetHingeAxis(a->joint[i], 0, 0, 1);
         else
             dJointSetHingeAxis(a->joint[i], n[0], n[1], n[2]);
+        /* Hinge angles count from the pose at attachment (home). The palm's
+         * roll turns more than a hinge stop can express: the planner's
+         * limit alone bounds it. */
+        if (i < 4) {
+            dJointSetHingeParam(a->joint[i], dParamLoStop, Q_LO[i] - 0.1 - q[i]);
+            dJointSetHingeParam(a->joint[i], dParamHiStop, Q_HI[i] + 0.1 - q[i]);
+        }
     }
     const double vmax[NJ] = {1.0, 0.9, 1.1, 2.0, 3.0};
     const double force_max[NJ] = {400, 400, 250, 60, 20};
@@ -443,7 +478,7 @@ static void build_arm(sim_t *s)
     a->palm = dCreateBox(s->space, 2 * PALM_HX, 2 * PALM_HY, PALM_T);
     dGeomSetBody(a->palm, a->body[4]);
     dGeomSetCategoryBits(a->palm, CAT_PALM);
-    dGeomSetCollideBits(a->palm, COLL_ARM);
+    dGeomSetCollideBits(a->palm, COLL_GRIPPER);
     /* Capsules on the upper arm, forearm and wrist link: the planner does
      * not plan around them, but whatever they touch is reported as a
      * collision instead of passing through. */
@@ -474,11 +509,13 @@ static void build_arm(sim_t *s)
         else
             dRFromAxisAndAngle(Rl, ax / sn, ay / sn, 0.0, atan2(sn, zz));
         dGeomSetOffsetWorldRotation(g, Rl);
-        dGeomSetCategoryBits(g, CAT_PALM);
-        dGeomSetCollideBits(g, COLL_ARM);
+        /* The upper arm also meets the palm, a held onion and the wrist link
+         * (self-collision); the forearm is its neighbour (joint-excluded). */
+        dGeomSetCategoryBits(g, k == 0 ? CAT_UPPER : CAT_PALM);
+        dGeomSetCollideBits(g, k == 0 ? (COLL_ARM | CAT_PALM | CAT_HELD) : (COLL_ARM | CAT_UPPER));
         a->links[k] = g;
     }
-    a->grasp = 0;
+    a->suction = 0;
     memcpy(s->pref, home, sizeof home);
     s->rollref = 0.0;
     memcpy(s->qref, q, sizeof q);
@@ -539,9 +576,9 @@ static void onion_remove_body(sim_t *s, onion_t *o)
 {
     if (!o->alive)
         return;
-    if (s->held == o->id && s->arm.grasp) {
-        dJointDestroy(s->arm.grasp);
-        s->arm.grasp = 0;
+    if (s->held == o->id) {
+        s->arm.suction = 0;
+        s->held = -1;
     }
     dGeomDestroy(o->geom);
     dBodyDestroy(o->body);
@@ -1129,6 +1166,8 @@ static void near_cb(void *data, dGeomID g1, dGeomID g2)
     if (((both & CAT_PALM) && (both & world_cats)) ||
         ((both & CAT_HELD) && (both & (world_cats & ~(unsigned long)CAT_BELT))))
         s->arm_hit = 1;
+    if ((both & CAT_UPPER) && (both & (CAT_PALM | CAT_HELD)))
+        s->arm_hit = 2; /* the arm folded into itself */
     for (int i = 0; i < n; ++i) {
         dSurfaceParameters *sp = &con[i].surface;
         if ((both & CAT_BELT) && (both & (CAT_ONION | CAT_HELD))) {
@@ -1141,6 +1180,14 @@ static void near_cb(void *data, dGeomID g1, dGeomID g2)
             sp->rho = sp->rho2 = 0.02;
             sp->rhoN = 0.01;
             con[i].fdir1[0] = 1, con[i].fdir1[1] = 0, con[i].fdir1[2] = 0;
+        } else if ((both & CAT_PALM) && (both & CAT_HELD)) {
+            /* The cup's rim under suction: stiff (k = 20 kN/m, c = 40 N s/m)
+             * and grippy, so that the pull holds the onion by friction. */
+            const double h = s->cfg.step, kp = 20000.0, kd = 40.0;
+            sp->mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+            sp->mu = 1.5;
+            sp->soft_erp = h * kp / (h * kp + kd);
+            sp->soft_cfm = 1.0 / (h * kp + kd);
         } else if ((both & CAT_PALM) && (both & CAT_ONION)) {
             /* The palm's rubber pad: soft (k = 400 N/m, c = 8 N s/m) so that
              * pressing an onion a few millimetres gives a gentle, grippy force. */
@@ -1332,7 +1379,9 @@ static int reachable(const double p[3])
 
 static void current_pref(const sim_t *s, double p[3]) { memcpy(p, s->pref, 3 * sizeof(double)); }
 
-static double grasp_offset(void) { return SIM_ONION_RADIUS + 0.003; }
+/* Palm bottom (the suction cup) above the onion's centre when it grasps:
+ * pressed 1 mm into the onion's top. */
+static double grasp_offset(void) { return SIM_ONION_RADIUS - 0.001; }
 
 /* The pose of each gripper class, for the transit planner. */
 static void pose_home(double p[3]) { p[0] = HOME_X, p[1] = HOME_Y, p[2] = HOME_Z; }
@@ -1560,7 +1609,9 @@ int sim_command(sim_t *s, int64_t id, int action, int32_t target, memtirl_arm_re
             seg_t *g = plan_add(s, SEG_MOVE);
             if (g) {
                 memcpy(g->goal, to, sizeof to);
-                g->droll = 2 * M_PI;
+                /* Turning back the way the last turn came keeps the roll
+                 * within its limits. */
+                g->droll = s->qref[4] > 0 ? -2 * M_PI : 2 * M_PI;
                 g->sample_views = 1;
             }
             plan_dwell(s, 0.05, EV_INSPECT);
@@ -1627,19 +1678,19 @@ static int fire_event(sim_t *s, int ev, const char **why)
             *why = "onion gone before the grasp";
             return MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE;
         }
-        /* The fingers close around the onion only if it is between them. */
+        /* The cup seals only on an onion under its centre and touching it. */
         const dReal *pp = dBodyGetPosition(s->arm.body[NJ - 1]);
         const dReal *po = dBodyGetPosition(o->body);
-        const double gz = pp[2] - 0.5 * PALM_T - grasp_offset();
-        if (hypot(pp[0] - po[0], pp[1] - po[1]) > 0.015 || fabs(gz - po[2]) > 0.015) {
-            *why = "grasp missed: onion not between the fingers";
+        const double gap = pp[2] - 0.5 * PALM_T - (po[2] + SIM_ONION_RADIUS);
+        if (hypot(pp[0] - po[0], pp[1] - po[1]) > SEAL_GRASP_R || gap > SEAL_GAP) {
+            *why = "grasp missed: the suction cup found no seal";
             return MEMTIRL_ARM_RESULT_T_STATUS_UNREACHABLE;
         }
-        s->arm.grasp = dJointCreateFixed(s->world, 0);
-        dJointAttach(s->arm.grasp, s->arm.body[NJ - 1], o->body);
-        dJointSetFixed(s->arm.grasp);
+        s->arm.suction = 1;
+        dBodyEnable(o->body);
+        o->sleeping = 0;
         dGeomSetCategoryBits(o->geom, CAT_HELD);
-        dGeomSetCollideBits(o->geom, COLL_ARM);
+        dGeomSetCollideBits(o->geom, COLL_HELD);
         o->pick_xy[0] = po[0], o->pick_xy[1] = po[1];
         o->pick_time = s->t;
         s->held = o->id;
@@ -1656,10 +1707,7 @@ static int fire_event(sim_t *s, int ev, const char **why)
             *why = "held onion gone";
             return MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE;
         }
-        if (s->arm.grasp) {
-            dJointDestroy(s->arm.grasp);
-            s->arm.grasp = 0;
-        }
+        s->arm.suction = 0;
         dGeomSetCategoryBits(o->geom, CAT_ONION);
         dGeomSetCollideBits(o->geom, COLL_ONION);
         /* The onion leaves with the velocity the gripper gave it. */
@@ -1811,7 +1859,8 @@ static void arm_control(sim_t *s)
             s->next_view_sample = s->t + 0.05;
         }
         if (s->arm_hit) {
-            fail_active(s, MEMTIRL_ARM_RESULT_T_STATUS_COLLISION, "gripper hit something in the workspace");
+            fail_active(s, MEMTIRL_ARM_RESULT_T_STATUS_COLLISION,
+                        s->arm_hit == 2 ? "the arm hit itself" : "gripper hit something in the workspace");
             memcpy(qnext, s->qref, sizeof qnext);
             goto motors;
         }
@@ -1842,7 +1891,7 @@ motors:;
     arm_t *a = &s->arm;
     /* An idle arm that has settled holds on its brakes: its bodies leave the
      * dynamics until the next command (ODE pays per body per step). */
-    if (!s->busy && !a->grasp) {
+    if (!s->busy && s->held < 0) {
         if (!a->braked && ++a->idle_steps > 200) {
             for (int j = 0; j < NJ; ++j) {
                 dBodySetLinearVel(a->body[j], 0, 0, 0);
@@ -1860,11 +1909,43 @@ motors:;
         }
     }
     for (int j = 0; j < NJ; ++j) {
-        const double ff = (qnext[j] - s->qref[j]) / dt;
-        const double v = clampd(ff + 20.0 * (qnext[j] - a->q[j]), -a->vmax[j], a->vmax[j]);
+        /* PI on the position error: the integral takes up what the load
+         * (gravity beyond the feed-forward, a held onion) leaves. */
+        const double ff = (qnext[j] - s->qref[j]) / dt, e = qnext[j] - a->q[j];
+        a->ierr[j] = a->braked ? 0.0 : clampd(a->ierr[j] + e * dt, -0.02, 0.02);
+        const double v = clampd(ff + 20.0 * e + 100.0 * a->ierr[j], -a->vmax[j], a->vmax[j]);
         dJointSetHingeParam(a->joint[j], dParamVel, v);
     }
     memcpy(s->qref, qnext, sizeof qnext);
+}
+
+/* Gravity feed-forward: every hinge gets the torque that holds the links
+ * beyond it (and a held onion) against gravity, so the velocity loop only
+ * tracks; the motors' torque limits still bound what they add. */
+static void gravity_feed_forward(sim_t *s)
+{
+    arm_t *a = &s->arm;
+    if (a->braked)
+        return;
+    const onion_t *held = s->held >= 0 ? find_onion(s, s->held) : NULL;
+    for (int j = 0; j < NJ; ++j) {
+        dVector3 anc, ax;
+        dJointGetHingeAnchor(a->joint[j], anc);
+        dJointGetHingeAxis(a->joint[j], ax);
+        double tau = 0.0;
+        for (int i = j; i <= NJ; ++i) {
+            dBodyID b = i < NJ ? a->body[i] : (held && held->alive ? held->body : 0);
+            if (!b)
+                continue;
+            dMass m;
+            dBodyGetMass(b, &m);
+            const dReal *p = dBodyGetPosition(b);
+            /* (p - anchor) x (0, 0, m g), projected on the axis */
+            const double rx = p[0] - anc[0], ry = p[1] - anc[1];
+            tau += m.mass * 9.81 * (ry * ax[0] - rx * ax[1]);
+        }
+        dJointAddHingeTorque(a->joint[j], tau);
+    }
 }
 
 /* At rest on the belt: moving with it, not rolling, resting on it. */
@@ -1941,8 +2022,12 @@ static void check_onions(sim_t *s)
         if (!o->alive || s->held == o->id)
             continue;
         const dReal *p = dBodyGetPosition(o->body);
-        if (!isfinite(p[0]) || !isfinite(p[2]) || p[2] < SIM_ONION_RADIUS - 0.01) {
-            /* Through the floor: a physics failure, counted, never hidden. */
+        const int in_belt = p[2] < SIM_BELT_TOP - 0.5 * SIM_ONION_RADIUS && p[2] > SIM_BELT_TOP - BELT_THICK &&
+                            fabs(p[1]) < SIM_BELT_HALF_WIDTH - 0.01 && p[0] > SIM_FEED_X_MIN + 0.01 &&
+                            p[0] < SIM_BELT_X_MAX - 0.01;
+        if (!isfinite(p[0]) || !isfinite(p[2]) || p[2] < SIM_ONION_RADIUS - 0.01 || in_belt) {
+            /* Through the floor or into the belt: a physics failure,
+             * counted, never hidden. */
             s->counters.onions_impossible++;
             o->location = MEMTIRL_ONION_T_LOCATION_GONE;
             onion_remove_body(s, o);
@@ -1978,6 +2063,50 @@ static void check_onions(sim_t *s)
     }
 }
 
+/* The suction cup: pulls the held onion towards the cup (and the palm the
+ * other way) while the seal holds; a lost seal drops the onion where it is,
+ * and the macro-action carrying it fails. */
+static void apply_suction(sim_t *s)
+{
+    onion_t *o = s->held >= 0 && s->arm.suction ? find_onion(s, s->held) : NULL;
+    if (!o || !o->alive)
+        return;
+    dBodyID palm = s->arm.body[NJ - 1];
+    const dReal *pp = dBodyGetPosition(palm), *po = dBodyGetPosition(o->body);
+    const double cup[3] = {pp[0], pp[1], pp[2] - 0.5 * PALM_T};
+    const double v[3] = {cup[0] - po[0], cup[1] - po[1], cup[2] - po[2]};
+    const double dist = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    const double lateral = hypot(v[0], v[1]);
+    if (dist - SIM_ONION_RADIUS > SEAL_GAP || lateral > SEAL_R || v[2] <= 0) {
+        s->arm.suction = 0;
+        s->held = -1;
+        dGeomSetCategoryBits(o->geom, CAT_ONION);
+        dGeomSetCollideBits(o->geom, COLL_ONION);
+        o->location = MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR; /* where it lands decides */
+        s->counters.onions_slipped++;
+        if (s->busy && s->cmd_target == o->id)
+            fail_active(s, MEMTIRL_ARM_RESULT_T_STATUS_COLLISION, "the onion slipped off the suction cup");
+        return;
+    }
+    const double pull = SUCTION_N * (1.0 - (lateral / SEAL_R) * (lateral / SEAL_R));
+    const double f = pull / dist;
+    dBodyAddForce(o->body, f * v[0], f * v[1], f * v[2]);
+    dBodyAddForceAtPos(palm, -f * v[0], -f * v[1], -f * v[2], cup[0], cup[1], cup[2]);
+    /* The cup's rim is a ring, not a point: its friction turns the onion
+     * with the palm (a point contact carries no torque about its normal),
+     * up to mu * pull * rim radius. */
+    const dReal *wp = dBodyGetAngularVel(palm), *wo = dBodyGetAngularVel(o->body);
+    double tq[3], n2 = 0;
+    for (int k = 0; k < 3; ++k) {
+        tq[k] = 0.01 * (wp[k] - wo[k]);
+        n2 += tq[k] * tq[k];
+    }
+    const double tmax = 1.5 * pull * 0.015, tn = sqrt(n2);
+    const double sc = tn > tmax ? tmax / tn : 1.0;
+    dBodyAddTorque(o->body, sc * tq[0], sc * tq[1], sc * tq[2]);
+    dBodyAddTorque(palm, -sc * tq[0], -sc * tq[1], -sc * tq[2]);
+}
+
 int sim_step(sim_t *s)
 {
     s->events = 0;
@@ -1987,6 +2116,8 @@ int sim_step(sim_t *s)
     s->arm_hit = 0;
     dSpaceCollide(s->space, s, near_cb);
     arm_control(s);
+    gravity_feed_forward(s);
+    apply_suction(s);
     /* QuickStep shuffles constraint rows with ODE's global generator: give
      * every world its own stream so that a seed fixes the run even with
      * several worlds in one process. */

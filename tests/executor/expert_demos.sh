@@ -10,7 +10,9 @@ start_sim sim --seed 11
 "$PROBE" demos $N 600 >"$WORK/$TEST.probe.out" 2>"$WORK/$TEST.probe.log" &
 PROBE_PID=$!
 PIDS+=($PROBE_PID)
-"$EXE" --mode expert --model "$MODEL" --experts "$EXPERTS" --episodes $N --seed 5 \
+# 20 steps: the stream of batches no longer cuts episodes short, and eight
+# full 50-step ones took 222 s here.
+"$EXE" --mode expert --model "$MODEL" --experts "$EXPERTS" --episodes $N --seed 5 --steps 20 \
        --verbose >"$WORK/$TEST.executor.log" 2>&1 </dev/null
 rc=$?
 [ $rc -eq 0 ] || fail "executor exit code $rc"

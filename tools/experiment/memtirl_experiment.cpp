@@ -46,6 +46,9 @@ void usage(FILE *out)
         "  --mdp FILE         problem in the memtirl-mdp JSON format (docs/mdp.md); its discount,\n"
         "                     horizon and start distribution are used (discount 1 = finite\n"
         "                     horizon: finite-horizon values everywhere). Default: the onion MDP\n"
+        "  --failure-probs F  onion MDP only: per-action failure probabilities, one 'ActionName p'\n"
+        "                     per line (memtirl-sim-calibrate --failures-out; 66 unreadable, 78\n"
+        "                     invalid). Default: the paper's 0.05 for every action\n"
         "  --experts FILE     behaviours file, one weight per feature of the MDP (default, onion\n"
         "                     only: %s if it exists, else the embedded published pair)\n"
         "  --expert SPEC      expert model: hard (default; the optimal policy), eps:E (with\n"
@@ -167,7 +170,7 @@ int main(int argc, char **argv)
     cfg.methods = {"memtirl"};
     cfg.sizes = {2, 4, 8, 16, 32, 64, 128};
     std::string experts_path, out_dir = "experiment-out", start_name = "conveyor-empty-list";
-    std::string mdp_path, expert_spec, demos_path, instances_path;
+    std::string mdp_path, expert_spec, demos_path, instances_path, failures_path;
     bool experts_given = false, plot = true, start_given = false, steps_given = false, sizes_given = false;
     static const struct option longopts[] = {
         {"experts", required_argument, nullptr, 'e'}, {"methods", required_argument, nullptr, 'm'},
@@ -178,6 +181,7 @@ int main(int argc, char **argv)
         {"no-plot", no_argument, nullptr, 'P'},       {"help", no_argument, nullptr, 'h'},
         {"mdp", required_argument, nullptr, 'M'},     {"expert", required_argument, nullptr, 'X'},
         {"demos", required_argument, nullptr, 'd'},   {"instances", required_argument, nullptr, 'I'},
+        {"failure-probs", required_argument, nullptr, 'F'},
         {"random-experts", required_argument, nullptr, 'R'}, {"save-demos", required_argument, nullptr, 'W'},
         {nullptr, 0, nullptr, 0}};
     int c;
@@ -216,6 +220,7 @@ int main(int argc, char **argv)
         case 'o': out_dir = optarg; break;
         case 'S': start_name = optarg; start_given = true; break;
         case 'M': mdp_path = optarg; break;
+        case 'F': failures_path = optarg; break;
         case 'X': expert_spec = optarg; break;
         case 'd': demos_path = optarg; break;
         case 'I': instances_path = optarg; break;
@@ -260,7 +265,18 @@ int main(int argc, char **argv)
         int mode = om_start_mode_from_name(start_name.c_str());
         if (mode < 0)
             return bad("unknown --start mode");
-        mdp = learner::onion_mdp(mode, 0.99, cfg.steps);
+        om_params_t failures;
+        om_params_default(&failures);
+        char err[512];
+        if (!failures_path.empty()) {
+            if (mt_input_readable("memtirl-experiment", "--failure-probs", failures_path.c_str()) != MT_EXIT_OK)
+                return MT_EXIT_NOINPUT;
+            if (om_params_read(failures_path.c_str(), &failures, err, sizeof err) != 0) {
+                std::fprintf(stderr, "memtirl-experiment: --failure-probs: %s\n", err);
+                return MT_EXIT_CONFIG;
+            }
+        }
+        mdp = learner::onion_mdp(mode, 0.99, cfg.steps, &failures);
         if (!mdp) {
             std::fprintf(stderr, "memtirl-experiment: %s\n", mdp.error().c_str());
             return MT_EXIT_SOFTWARE;

@@ -58,6 +58,9 @@ void usage(FILE *out)
         "                    published pair; with --model-out writes their model file\n"
         "  --model-out PATH  where to write the LCM-encoded memtirl.learned_model_t of the experts\n"
         "                    (one behaviour per expert, its optimal policy table, equal mixture)\n"
+        "  --failure-probs F onion MDP only: per-action failure probabilities, one 'ActionName p'\n"
+        "                    per line (memtirl-sim-calibrate --failures-out); a bad file exits 64.\n"
+        "                    Default: the paper's 0.05 for every action\n"
         "  --export-mdp PATH write the built-in onion MDP (with --start) in the exported JSON\n"
         "                    format, e.g. to load it into another IRL library\n"
         "  -h, --help        this text\n"
@@ -109,6 +112,7 @@ void print_vector(const Eigen::VectorXd &v)
 int main(int argc, char **argv)
 {
     std::string mdp_path, experts, model_out, export_path, start_name = "conveyor-empty-list";
+    std::string failures_path;
     std::vector<double> theta_list;
     bool have_theta = false;
     int steps = -1;
@@ -119,6 +123,7 @@ int main(int argc, char **argv)
         {"steps", required_argument, nullptr, 'T'},   {"discount", required_argument, nullptr, 'g'},
         {"experts", required_argument, nullptr, 'e'}, {"model-out", required_argument, nullptr, 'M'},
         {"export-mdp", required_argument, nullptr, 'X'},
+        {"failure-probs", required_argument, nullptr, 'F'},
         {"help", no_argument, nullptr, 'h'},          {nullptr, 0, nullptr, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", longopts, nullptr)) != -1) {
@@ -126,6 +131,7 @@ int main(int argc, char **argv)
         case 'm': mdp_path = optarg; break;
         case 'o': mdp_path.clear(); break;
         case 'S': start_name = optarg; break;
+        case 'F': failures_path = optarg; break;
         case 't':
             if (!parse_list(optarg, theta_list)) {
                 std::fprintf(stderr, "memtirl-solve: --theta needs comma-separated finite numbers\n");
@@ -195,7 +201,12 @@ int main(int argc, char **argv)
         int mode = om_start_mode_from_name(start_name.c_str());
         if (mode < 0)
             return Status::invalid("unknown start mode '" + start_name + "'");
-        return onion_mdp(mode);
+        om_params_t failures;
+        om_params_default(&failures);
+        char err[512];
+        if (!failures_path.empty() && om_params_read(failures_path.c_str(), &failures, err, sizeof err) != 0)
+            return Status::invalid(std::string("--failure-probs: ") + err);
+        return onion_mdp(mode, 0.99, 50, &failures);
     }();
     if (!mdp) {
         std::fprintf(stderr, "memtirl-solve: %s\n", mdp.error().c_str());

@@ -60,6 +60,10 @@ typedef struct mdp_trajectory_set {
 
 /** Builds the onion MDP with start distribution @p start (OM_NUM_STATES). Returns 0 or -1. */
 int mdp_file_from_onion(mdp_file_t *out, const double *start, double discount, int32_t horizon);
+struct om_params; /* memtirl/onion_mdp.h */
+/** mdp_file_from_onion() with the failure probabilities of @p params (NULL: the paper's). */
+int mdp_file_from_onion_with(mdp_file_t *out, const double *start, double discount, int32_t horizon,
+                             const struct om_params *params);
 
 /** Writes @p mdp as JSON. Returns 0, or -1 with a message in @p err. */
 int mdp_file_write(const char *path, const mdp_file_t *mdp, char *err, size_t errlen);

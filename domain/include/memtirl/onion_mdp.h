@@ -93,6 +93,33 @@ enum om_feature {
 /** Probability that a non-empty list stays non-empty after binning. */
 #define OM_P_LIST_STAYS 0.75
 
+/**
+ * Per-action failure probabilities: action a leaves the state unchanged
+ * with fail[a] (the paper's model: 1 - OM_P_SUCCESS = 0.05 for every
+ * action). memtirl-sim-calibrate measures them in the simulated work cell
+ * (docs/simulator.md, "Physical failure rates").
+ */
+typedef struct om_params {
+    double fail[OM_NUM_ACTIONS];
+} om_params_t;
+
+/** Smallest and largest failure probability a parameter set may hold: an
+ *  observed failure must stay possible, an action must mostly work. */
+#define OM_FAIL_MIN 0.001
+#define OM_FAIL_MAX 0.5
+
+/** The paper's parameters: every action fails with 1 - OM_P_SUCCESS. */
+void om_params_default(om_params_t *p);
+
+/**
+ * Reads failure probabilities from a text file (memtirl-sim-calibrate
+ * --failures-out): one "ActionName probability [tries]" per line, '#'
+ * comments; actions not named keep the paper's 0.05, probabilities are
+ * clamped to [OM_FAIL_MIN, OM_FAIL_MAX]. Returns 0, or -1 with the file and
+ * line of the first problem in @p err.
+ */
+int om_params_read(const char *path, om_params_t *p, char *err, unsigned long errlen);
+
 typedef struct om_state {
     int onion;      /* enum om_onion */
     int prediction; /* enum om_prediction */
@@ -125,6 +152,9 @@ int om_admissible_actions(int s, int out[OM_NUM_ACTIONS]);
  * of range or the action is not admissible there.
  */
 int om_transition(int s, int a, om_outcome_t out[OM_MAX_OUTCOMES]);
+
+/** om_transition() with the failure probabilities of @p p (NULL: the paper's). */
+int om_transition_with(const om_params_t *p, int s, int a, om_outcome_t out[OM_MAX_OUTCOMES]);
 
 /** Probability of reaching @p s_next from @p s by @p a (0 if impossible or inadmissible). */
 double om_transition_prob(int s, int a, int s_next);

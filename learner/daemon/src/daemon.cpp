@@ -24,6 +24,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "memtirl/daemon/limiter.hpp"
+#include "memtirl/proc/input.h"
 #include "memtirl/bus_lcm.hpp"
 #include "memtirl/daemon/store.hpp"
 #include "memtirl/daemon/validate.hpp"
@@ -226,7 +227,18 @@ private:
 int Daemon::init()
 {
     const int start = cfg_.start_mode < 0 ? OM_START_DEFAULT : cfg_.start_mode;
-    auto mdp = ml::onion_mdp(start, 0.99, cfg_.steps);
+    om_params_t failures;
+    om_params_default(&failures);
+    if (!cfg_.failures_path.empty()) {
+        if (mt_input_readable("memtirl-learner", "--failure-probs", cfg_.failures_path.c_str()) != MT_EXIT_OK)
+            return kExitNoInput;
+        char err[512];
+        if (om_params_read(cfg_.failures_path.c_str(), &failures, err, sizeof err) != 0) {
+            std::fprintf(stderr, "memtirl-learner: --failure-probs: %s\n", err);
+            return kExitConfig;
+        }
+    }
+    auto mdp = ml::onion_mdp(start, 0.99, cfg_.steps, &failures);
     if (!mdp) {
         std::fprintf(stderr, "memtirl-learner: cannot build the MDP: %s\n", mdp.error().c_str());
         return kExitSoftware;

@@ -48,6 +48,9 @@ void usage(FILE *out)
 "                      ILE covers): single, conveyor-empty-list, conveyor,\n"
 "                      uniform (default %s)\n"
 "  --steps T           horizon of the learner's MDP, 1..%d (default 50)\n"
+"  --failure-probs F   per-action failure probabilities of the MDP, one\n"
+"                      'ActionName p [tries]' per line (memtirl-sim-calibrate\n"
+"                      --failures-out); default: the paper's 0.05 for every action\n"
 "  --max-demos N       demonstrations held at most, 1..%d (default the maximum)\n"
 "  --max-store-bytes B demonstrations are refused once DIR/store.log would grow\n"
 "                      beyond B bytes (default 268435456; 0 = no limit; models\n"
@@ -82,12 +85,12 @@ MEMTIRL_BUS_OPTIONS_HELP
 "  64  bad command line (unknown option, malformed or out-of-range value;\n"
 "      also a ttl above 0 without --multi-host)\n"
 "  65  the store file is not a store and cannot be repaired\n"
-"  66  the --experts file cannot be read\n"
+"  66  the --experts or --failure-probs file cannot be read\n"
 "  69  LCM could not be created or its UDP port bound\n"
 "  70  the learner's MDP could not be built\n"
 "  71  a pipe or the signal handlers could not be set up\n"
 "  74  the store cannot be created, read or written\n"
-"  78  the --experts file is invalid; no bus key given, or the key file was\n"
+"  78  the --experts or --failure-probs file is invalid; no bus key given, or the key file was\n"
 "      refused (not 0600, not ours, malformed; docs/security.md)\n"
 MT_EXIT_SEE_README "\n",
                  om_start_mode_name(OM_START_DEFAULT), int(memtirl::demonstration_t::MAX_STEPS),
@@ -103,7 +106,7 @@ int main(int argc, char **argv)
     DaemonConfig cfg;
     enum { kUrl = 256, kRecv, kStore, kHz, kProg, kExperts, kLabels, kStart, kSteps, kMaxDemos,
            kMaxQueue, kRepub, kVerbose, kLcmQueue, kMaxStoreBytes, kPerSender, kSenderRate,
-           kSenderBurst, kMaxSenders, kKey, kNoAuth, kMulti };
+           kSenderBurst, kMaxSenders, kKey, kNoAuth, kMulti, kFailures };
     static const struct option opts[] = {
         {"lcm-url", required_argument, nullptr, kUrl},
         {"recv-buf", required_argument, nullptr, kRecv},
@@ -114,6 +117,7 @@ int main(int argc, char **argv)
         {"evaluate-labels", no_argument, nullptr, kLabels},
         {"start", required_argument, nullptr, kStart},
         {"steps", required_argument, nullptr, kSteps},
+        {"failure-probs", required_argument, nullptr, kFailures},
         {"max-demos", required_argument, nullptr, kMaxDemos},
         {"max-queue", required_argument, nullptr, kMaxQueue},
         {"republish", required_argument, nullptr, kRepub},
@@ -145,6 +149,7 @@ int main(int argc, char **argv)
         case kHz: ok = !mt_opt_double(kProgName, n, v, 0.01, 1000, 0, &cfg.status_hz); break;
         case kProg: ok = !mt_opt_double(kProgName, n, v, 0, 1000, 0, &cfg.progress_hz); break;
         case kExperts: cfg.experts_path = v; break;
+        case kFailures: cfg.failures_path = v; ok = !cfg.failures_path.empty(); break;
         case kLabels: cfg.evaluate_labels = true; break;
         case kStart: cfg.start_mode = om_start_mode_from_name(v); ok = cfg.start_mode >= 0; break;
         case kSteps: ok = !mt_opt_int(kProgName, n, v, 1, memtirl::demonstration_t::MAX_STEPS, &cfg.steps); break;

@@ -21,6 +21,7 @@
 #include <Eigen/SparseCore>
 
 #include "memtirl/learner/status.hpp"
+#include "memtirl/onion_mdp.h"
 
 extern "C" {
 struct mdp_file;
@@ -69,8 +70,10 @@ Expected<TabularMdp> mdp_from_file(const struct mdp_file &file);
 /** Reads and converts an exported JSON MDP file. */
 Expected<TabularMdp> load_mdp(const std::string &path);
 
-/** The onion-sorting MDP with start distribution om_start_distribution(mode). */
-Expected<TabularMdp> onion_mdp(int start_mode, double discount = 0.99, int horizon = 50);
+/** The onion-sorting MDP with start distribution om_start_distribution(mode)
+ *  and per-action failure probabilities @p failures (nullptr: the paper's 0.05). */
+Expected<TabularMdp> onion_mdp(int start_mode, double discount = 0.99, int horizon = 50,
+                               const om_params_t *failures = nullptr);
 
 /** Replaces the start distribution (S entries, non-negative, summing to 1 within 1e-9). */
 Status set_start(TabularMdp &mdp, const Eigen::VectorXd &start);

@@ -130,6 +130,7 @@ typedef struct sim_counters {
     int64_t onions_caught;     /* fell off the belt's end into the catch area */
     int64_t onions_dropped;    /* fell off elsewhere (side of the belt, the gripper) */
     int64_t bin_swaps;         /* full bins replaced by an empty one */
+    int64_t onions_slipped;    /* lost the suction cup's seal while held */
     int64_t onions_impossible; /* found inside a body or below the floor: a physics bug */
 } sim_counters_t;
 

@@ -31,6 +31,7 @@ struct DaemonConfig {
     bool evaluate_labels = false; ///< subscribe DEMONSTRATION_LABEL, for the ILE only
     int start_mode = -1;          ///< om_start_mode of the MDP (ILE states); -1 = OM_START_DEFAULT
     int steps = 50;               ///< horizon of the learner's MDP
+    std::string failures_path;    ///< per-action failure probabilities (om_params_read); empty: the paper's 0.05
     size_t max_demos = 20000;     ///< demonstrations held at most (learned_model_t.MAX_DEMOS)
     uint64_t max_store_bytes = 256ull << 20; ///< demonstrations refused once DIR/store.log would exceed this; 0 = no limit
     long max_demos_per_sender = -1; ///< demonstrations held per sender at most; -1 = max_demos / 2, 0 = no share
@@ -58,7 +59,7 @@ enum ExitCode {
     kExitLcm = MT_EXIT_UNAVAILABLE,    ///< LCM could not be created or its UDP port bound
     kExitSoftware = MT_EXIT_SOFTWARE,  ///< the learner's MDP could not be built
     kExitSystem = MT_EXIT_OSERR,       ///< a pipe or the signal handlers could not be set up
-    kExitConfig = MT_EXIT_CONFIG,      ///< the --experts file is invalid
+    kExitConfig = MT_EXIT_CONFIG,      ///< the --experts or --failure-probs file is invalid
 };
 
 /** Runs the daemon until SIGINT/SIGTERM (installed here). Returns an ExitCode. */
