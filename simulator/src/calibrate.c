@@ -207,7 +207,8 @@ static void usage(FILE *f)
             "  --first-seed S     first seed (default 1)\n"
             "  --batches N        batches per run (default 3)\n"
             "  --onions N         onions per batch (default 8)\n"
-            "  --batch-window S   simulated seconds per batch (default: simulator default)\n"
+            "  --batch-window S   simulated seconds between batches (default: simulator default)\n"
+            "  --belt-speed V     belt speed, m/s (default: simulator default)\n"
             "  --behaviour B      pip, rpp or both (default both)\n"
             "  --failures-out F   write each action's measured failure probability (both\n"
             "                     behaviours pooled) to F, one 'ActionName p tries' per line\n"
@@ -232,6 +233,7 @@ int main(int argc, char **argv)
                                          {"batches", required_argument, 0, 'b'},
                                          {"onions", required_argument, 0, 'n'},
                                          {"batch-window", required_argument, 0, 'w'},
+                                         {"belt-speed", required_argument, 0, 'V'},
                                          {"behaviour", required_argument, 0, 'B'},
                                          {"verbose", no_argument, 0, 'v'},
                                          {"failures-out", required_argument, 0, 'F'},
@@ -246,6 +248,7 @@ int main(int argc, char **argv)
         case 'b': bad = mt_opt_int(prog, "--batches", optarg, 1, 1000000, &cfg.num_batches); break;
         case 'n': bad = mt_opt_int(prog, "--onions", optarg, 1, SIM_MAX_ONIONS_PER_BATCH, &cfg.onions_per_batch); break;
         case 'w': bad = mt_opt_double(prog, "--batch-window", optarg, 1, 3600, 0, &cfg.batch_window); break;
+        case 'V': bad = mt_opt_double(prog, "--belt-speed", optarg, 0.001, 0.05, 0, &cfg.belt_speed); break;
         case 'B':
             which = !strcmp(optarg, "pip") ? 1 : !strcmp(optarg, "rpp") ? 2 : !strcmp(optarg, "both") ? 3 : 0;
             if (!which) {
@@ -278,8 +281,9 @@ int main(int argc, char **argv)
         long bn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
         long caught = 0, dropped = 0, slipped = 0, swaps = 0, impossible = 0;
         memset(bn, 0, sizeof bn);
-        printf("%s, %d batches of %d onions, window %.1f s\n", b == 1 ? "pick-inspect-place" : "roll-pick-place",
-               cfg.num_batches, cfg.onions_per_batch, cfg.batch_window);
+        printf("%s, %d batches of %d onions, window %.1f s, belt %.3f m/s\n",
+               b == 1 ? "pick-inspect-place" : "roll-pick-place", cfg.num_batches, cfg.onions_per_batch,
+               cfg.batch_window, cfg.belt_speed);
         printf("  seed   TP  FP  FN  TN  precision  recall\n");
         for (int k = 0; k < seeds; ++k) {
             cfg.seed = (uint64_t)(first + k);

@@ -272,9 +272,9 @@ void sim_config_default(sim_config_t *c)
     c->step = 0.001;
     c->onions_per_batch = 8;
     c->blemished_ratio = 0.5;
-    c->batch_window = 46.0;
+    c->batch_window = 36.0; /* with the belt speed: the paper's two rows (docs/simulator.md) */
     c->num_batches = 0;
-    c->belt_speed = 0.01;
+    c->belt_speed = 0.02;
     c->joint_speed_scale = 1.0;
     c->cartesian_speed = 0.35;
     c->blemish_min_deg = 35.0;
@@ -1081,6 +1081,12 @@ static uint64_t cap_seen_mask(const onion_t *o, const double cam[3], double view
     return m;
 }
 
+static int pickable_soon(const sim_t *s, const onion_t *o);
+static int on_conveyor(const onion_t *o);
+
+/* A listed onion stays on the list while a pick can still reach it. */
+static int listable(const sim_t *s, const onion_t *o) { return on_conveyor(o) && pickable_soon(s, o); }
+
 /* On the belt inside the work cell, of a batch not yet resolved. */
 static int on_conveyor(const onion_t *o)
 {
@@ -1110,10 +1116,11 @@ static void roll_predict(sim_t *s)
         o->pred_source = PRED_SRC_ROLL;
         o->was_inspected = 1;
     }
-    /* Ordered downstream first: those leave the reachable window first. */
+    /* Ordered downstream first: those leave the reachable window first. The
+     * list holds only onions a pick can still reach (listable()). */
     for (int i = 0; i < s->nonions; ++i) {
         onion_t *o = &s->onions[i];
-        if (on_conveyor(o) && o->prediction == MEMTIRL_ONION_T_PREDICTION_BLEMISHED)
+        if (listable(s, o) && o->prediction == MEMTIRL_ONION_T_PREDICTION_BLEMISHED)
             s->list[s->list_len++] = o->id;
     }
     for (int i = 1; i < s->list_len; ++i) {
@@ -1396,6 +1403,17 @@ static int onion_is_reachable(const onion_t *o)
     return reachable(g) && reachable(g2);
 }
 
+/* In reach now and still after a pick's approach (8 s of belt travel),
+ * before the belt's end. */
+static int pickable_soon(const sim_t *s, const onion_t *o)
+{
+    const dReal *pc = dBodyGetPosition(o->body);
+    const double ahead = pc[0] + 8.0 * s->cfg.belt_speed;
+    const double g[3] = {ahead, pc[1], pc[2] + grasp_offset()};
+    return onion_is_reachable(o) && ahead < SIM_BELT_X_MAX - SIM_ONION_RADIUS && reachable(g);
+}
+
+/* Free now and when the arm gets there (4 s of belt travel later). */
 static int place_spot_free(const sim_t *s, double x, double y, int32_t self)
 {
     if (x > SIM_BELT_X_MAX - 0.1 || x < SIM_BELT_X_MIN + 0.05 || fabs(y) > SIM_BELT_HALF_WIDTH - 0.04)
@@ -1405,7 +1423,9 @@ static int place_spot_free(const sim_t *s, double x, double y, int32_t self)
         if (o->id == self || !on_conveyor(o))
             continue;
         const dReal *p = dBodyGetPosition(o->body);
-        if (hypot(p[0] - x, p[1] - y) < 2 * SIM_ONION_RADIUS + 0.02)
+        const double later = p[0] + 4.0 * s->cfg.belt_speed;
+        if (hypot(p[0] - x, p[1] - y) < 2 * SIM_ONION_RADIUS + 0.02 ||
+            hypot(later - x, p[1] - y) < 2 * SIM_ONION_RADIUS + 0.02)
             return 0;
     }
     return 1;
@@ -1505,7 +1525,7 @@ int sim_command(sim_t *s, int64_t id, int action, int32_t target, memtirl_arm_re
             for (int i = 0; i < s->nonions; ++i) {
                 onion_t *c = &s->onions[i];
                 if (!on_conveyor(c) || c->location != MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR || c->claimed ||
-                    !onion_is_reachable(c))
+                    !pickable_soon(s, c))
                     continue;
                 const double score = dBodyGetPosition(c->body)[0] +
                                      (c->prediction == MEMTIRL_ONION_T_PREDICTION_UNKNOWN ? 10.0 : 0.0);
@@ -1533,7 +1553,7 @@ int sim_command(sim_t *s, int64_t id, int action, int32_t target, memtirl_arm_re
         int k = 0;
         for (int i = 0; i < s->list_len; ++i) {
             onion_t *c = find_onion(s, s->list[i]);
-            if (c && on_conveyor(c))
+            if (c && listable(s, c))
                 s->list[k++] = s->list[i];
         }
         s->list_len = k;
@@ -2082,7 +2102,9 @@ static void apply_suction(sim_t *s)
         s->held = -1;
         dGeomSetCategoryBits(o->geom, CAT_ONION);
         dGeomSetCollideBits(o->geom, COLL_ONION);
-        o->location = MEMTIRL_ONION_T_LOCATION_ON_CONVEYOR; /* where it lands decides */
+        /* It was picked: back on the belt it counts as placed back (check_onions
+         * makes it GONE if it misses the belt). */
+        o->location = MEMTIRL_ONION_T_LOCATION_PLACED;
         s->counters.onions_slipped++;
         if (s->busy && s->cmd_target == o->id)
             fail_active(s, MEMTIRL_ARM_RESULT_T_STATUS_COLLISION, "the onion slipped off the suction cup");
@@ -2180,7 +2202,7 @@ static int8_t list_status(const sim_t *s)
     int n = 0;
     for (int i = 0; i < s->list_len; ++i) {
         const onion_t *o = find_onion(s, s->list[i]);
-        n += o && on_conveyor(o);
+        n += o && listable(s, o);
     }
     const onion_t *f = s->list_focus >= 0 ? find_onion(s, s->list_focus) : NULL;
     const int focus_pending = f && f->alive && f->location != MEMTIRL_ONION_T_LOCATION_IN_BIN &&
@@ -2205,7 +2227,7 @@ void sim_world_state(sim_t *s, memtirl_world_state_t *m)
     int k = 0;
     for (int i = 0; i < s->list_len; ++i) {
         const onion_t *o = find_onion(s, s->list[i]);
-        if (o && on_conveyor(o))
+        if (o && listable(s, o))
             s->ws_list[k++] = s->list[i];
     }
     m->list_length = k;

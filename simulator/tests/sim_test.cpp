@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -120,13 +121,17 @@ TEST(Physics, SameSeedSameTrajectories)
     SimPtr a(c), b(c);
     ASSERT_NE(a.s, nullptr);
     ASSERT_NE(b.s, nullptr);
+    // Placing may fail physically (the onion can slip off the cup); the two
+    // runs must agree on it like on everything else.
+    std::vector<int> place_status;
     for (sim_t *s : {a.s, b.s}) {
         ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
         ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_CLAIM_NEW_ONION, -1).status, OK);
         ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, -1).status, OK);
-        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1).status, OK);
+        place_status.push_back(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1).status);
         steps(s, 2.0);
     }
+    EXPECT_EQ(place_status[0], place_status[1]);
     ASSERT_DOUBLE_EQ(sim_time(a.s), sim_time(b.s));
     const auto ia = ids(a.s), ib = ids(b.s);
     ASSERT_EQ(ia, ib);
@@ -413,6 +418,41 @@ TEST(MacroActions, HeldOnionSurvivesTheNextBatch)
     EXPECT_EQ(ws.held_onion, -1);
     EXPECT_EQ(onion_in(ws, id)->location, MEMTIRL_ONION_T_LOCATION_PLACED);
     EXPECT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
+}
+
+// The roll's palm pass pushes the onions downstream as it turns them
+// (docs/simulator.md quotes the range this prints).
+TEST(MacroActions, RollShovesOnionsDownstream)
+{
+    double lo = 1e9, hi = -1e9, sum = 0;
+    int n = 0;
+    for (uint64_t seed : {3u, 4u, 5u}) {
+        SimPtr sim(config(seed));
+        sim_t *s = sim.s;
+        steps(s, 0.5);
+        const auto all = ids(s);
+        std::vector<double> x0;
+        for (auto id : all) {
+            double p[3];
+            sim_onion_pose(s, id, p, nullptr, nullptr);
+            x0.push_back(p[0]);
+        }
+        const double t0 = sim_time(s);
+        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_WITHOUT_PICKING, -1).status, OK);
+        const double belt = sim_config(s)->belt_speed * (sim_time(s) - t0);
+        for (size_t i = 0; i < all.size(); ++i) {
+            double p[3];
+            if (sim_onion_pose(s, all[i], p, nullptr, nullptr) != 0 || p[2] < SIM_BELT_TOP)
+                continue;
+            const double shove = p[0] - x0[i] - belt;
+            lo = std::min(lo, shove), hi = std::max(hi, shove), sum += shove, n++;
+        }
+    }
+    ASSERT_GT(n, 15);
+    std::printf("roll shove beyond the belt's travel: mean %.3f m, range %.3f..%.3f m over %d onions\n", sum / n,
+                lo, hi, n);
+    EXPECT_GT(sum / n, 0.0) << "the palm pushes downstream";
+    EXPECT_LT(hi, 0.25);
 }
 
 TEST(MacroActions, PickAfterRollTakesTheHeadOfTheList)
