@@ -8,6 +8,7 @@ set(MEMTIRL_LEARNER_SOURCES
   src/lbfgs.cpp
   src/maxent.cpp
   src/memtirl.cpp
+  src/memtirl_warm.cpp
   src/metrics.cpp
   src/model_file.cpp
   src/method_common.cpp

@@ -9,6 +9,7 @@
 #include "demo_set.hpp"
 #include "likelihood.hpp"
 #include "memtirl/learner/lbfgs.hpp"
+#include "memtirl_internal.hpp"
 #include "method_factories.hpp"
 
 extern "C" {
@@ -760,6 +761,111 @@ Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }
+
+namespace detail {
+
+int memtirl_param_dim(const TabularMdp &mdp, const MemtirlOptions &options)
+{
+    return mdp.num_features + (noise_active(options) ? 1 : 0);
+}
+
+struct MemtirlSession::Impl {
+    Impl(const TabularMdp &m, const MemtirlOptions &o) : mdp(m), opt(o), model(m, o) {}
+    const TabularMdp &mdp;
+    MemtirlOptions opt;
+    ClusterModel model;
+    int n = 0;
+};
+
+MemtirlSession::MemtirlSession() = default;
+MemtirlSession::~MemtirlSession() = default;
+
+Status MemtirlSession::prepare(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
+                               const MemtirlOptions &options)
+{
+    Status st = check_options(options);
+    if (!st)
+        return st;
+    impl_ = std::make_unique<Impl>(mdp, options);
+    impl_->n = static_cast<int>(demos.size());
+    return impl_->model.prepare(demos);
+}
+
+Status MemtirlSession::check_x(const Eigen::MatrixXd &x) const
+{
+    if (!impl_)
+        return Status::invalid("memtirl: session not prepared");
+    if (x.rows() != impl_->model.dim() || x.cols() < 1 || !x.allFinite())
+        return Status::invalid("memtirl: warm-start parameters must be P x D and finite");
+    return Status::ok();
+}
+
+Expected<Eigen::MatrixXd> MemtirlSession::log_likelihoods(const Eigen::MatrixXd &x)
+{
+    Status st = check_x(x);
+    if (!st)
+        return st;
+    Eigen::MatrixXd ll(x.cols(), impl_->n);
+    for (int d = 0; d < x.cols(); ++d) {
+        if (!(st = impl_->model.evaluate(x.col(d))))
+            return st;
+        ll.row(d) = impl_->model.log_likelihoods().transpose();
+    }
+    return ll;
+}
+
+// The warm start's counterpart of one restart of memtirl_learn: the same
+// ascent and moves, from a given state (docs/learner-daemon.md, "Incremental mode").
+Expected<MemtirlRefined> MemtirlSession::refine(const MemtirlStart &start, bool removal, int max_outer,
+                                                const ProgressCallback &progress, int *iterations)
+{
+    Status st = check_x(start.x);
+    if (!st)
+        return st;
+    const int N = impl_->n, K = impl_->mdp.num_features;
+    if (!(st = check_v(start.v, static_cast<int>(start.x.cols()), N)))
+        return st;
+    MemtirlOptions opt = impl_->opt;
+    if (max_outer > 0)
+        opt.max_outer_iterations = std::min(opt.max_outer_iterations, max_outer);
+    RunState run;
+    run.theta = start.x;
+    run.v = start.v;
+    Ascent ascent(opt, impl_->model, N, progress, iterations, 1, 0);
+    if (!ascent.converge(run) || !(removal ? ascent.improve_by_removal(run) : ascent.update_score(run)))
+        return ascent.status();
+    if (!std::isfinite(run.score))
+        return Status::error(ErrorCode::kNumerical, "memtirl: objective is not finite");
+    MemtirlRefined out;
+    out.result.method = "memtirl";
+    const int D = static_cast<int>(run.v.rows());
+    std::vector<int> hard(N), remap(D, -1), cols;
+    for (int i = 0; i < N; ++i)
+        run.v.col(i).maxCoeff(&hard[i]);
+    for (int i = 0; i < N; ++i)
+        if (remap[hard[i]] < 0) {
+            remap[hard[i]] = static_cast<int>(cols.size());
+            cols.push_back(hard[i]);
+            out.result.behaviours.emplace_back();
+            out.result.behaviours.back().theta = run.theta.col(hard[i]).head(K);
+        }
+    out.x.resize(run.theta.rows(), static_cast<int>(cols.size()));
+    for (size_t q = 0; q < cols.size(); ++q)
+        out.x.col(static_cast<int>(q)) = run.theta.col(cols[q]);
+    out.demo_ll.resize(N);
+    for (int i = 0; i < N; ++i) {
+        out.result.assignment.push_back(remap[hard[i]]);
+        out.demo_ll(i) = run.ll(hard[i], i);
+    }
+    out.result.iterations = *iterations;
+    out.result.objective = run.score;
+    out.result.gradient_norm = run.grad_norm;
+    if (!(st = finish_result(impl_->mdp, out.result)))
+        return st;
+    return out;
+}
+
+} // namespace detail
 
 namespace {
 

@@ -197,9 +197,13 @@ int cmd_publish(const Args &a)
     const double rate = a.num("rate", 2000);
     const bool labels = a.has("labels");
     const int B = int(smp.policies.size());
+    // --only B: every demonstration from behaviour B of --experts (a behaviour
+    // that appears mid-stream), labelled B.
+    const int only = int(a.num("only", -1));
+    if (only >= B) return 2;
     // N/B per behaviour, shuffled so the order says nothing about the label.
     std::vector<int> who(static_cast<size_t>(n));
-    for (long i = 0; i < n; ++i) who[size_t(i)] = int(i % B);
+    for (long i = 0; i < n; ++i) who[size_t(i)] = only >= 0 ? only : int(i % B);
     for (long i = n - 1; i > 0; --i) std::swap(who[size_t(i)], who[om_rng_below(&smp.rng, uint32_t(i + 1))]);
     const auto t0 = Clock::now();
     for (long i = 0; i < n; ++i) {
@@ -314,10 +318,12 @@ struct ModelWatch {
     std::optional<memtirl::learned_model_t> model;
     int64_t request_id = 0;
     int64_t model_id = 0;
+    int min_demos = 0;
     void on(const lcm::ReceiveBuffer *, const std::string &, const memtirl::learned_model_t *m)
     {
         if (request_id && m->request_id != request_id) return;
         if (model_id && m->model_id != model_id) return;
+        if (m->num_demos < min_demos) return;
         model = *m;
     }
     static void cb(const lcm::ReceiveBuffer *r, const std::string &c, const memtirl::learned_model_t *m, ModelWatch *w) { w->on(r, c, m); }
@@ -330,6 +336,7 @@ int cmd_wait_model(const Args &a)
     ModelWatch w;
     w.request_id = int64_t(a.num("request-id", 0));
     w.model_id = int64_t(a.num("model-id", 0));
+    w.min_demos = int(a.num("min-demos", 0));
     memtirl::BusTypedSubscription<memtirl::learned_model_t, ModelWatch> model_sub(g_auth(), lcm, "LEARNED_MODEL", &ModelWatch::cb, &w);
     // Lets a script know the subscription is in place before it starts a publisher.
     if (a.has("ready-file")) {
@@ -346,9 +353,12 @@ int cmd_wait_model(const Args &a)
     }
     const auto &m = *w.model;
     std::printf("model_id=%lld request=%lld status=%d behaviours=%d demos=%d has_ile=%d ile=%.6g "
-                "ile_pct=%.4g seconds=%.3f error=\"%s\"\n",
+                "ile_pct=%.4g seconds=%.3f update=%d parent=%lld added=%d moved=%d dw=%.4g states=%d "
+                "b_added=%d b_removed=%d error=\"%s\"\n",
                 (long long)m.model_id, (long long)m.request_id, m.status, m.num_behaviours,
-                m.num_demos, m.has_ile, m.ile, m.ile_pct, m.seconds, m.error.c_str());
+                m.num_demos, m.has_ile, m.ile, m.ile_pct, m.seconds, m.update, (long long)m.parent_model_id,
+                m.demos_added, m.demos_moved, m.max_weight_change, m.policy_states_changed, m.behaviours_added,
+                m.behaviours_removed, m.error.c_str());
     bool ok = true;
     if (a.has("behaviours") && m.num_behaviours != int(a.num("behaviours", 0))) ok = false;
     if (a.has("demos") && m.num_demos != int(a.num("demos", 0))) ok = false;
@@ -588,6 +598,9 @@ int cmd_garbage(const Args &a)
             r.seed = 1;
             r.max_clusters = 0;
             r.max_iterations = 0;
+            r.incremental = 0;
+            r.incremental_every = 0;
+            r.incremental_seconds = 0;
             buf.resize(size_t(r.getEncodedSize()));
             r.encode(buf.data(), 0, int(buf.size()));
             channel = "LEARN_REQUEST";

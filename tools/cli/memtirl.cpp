@@ -59,7 +59,8 @@ void usage(FILE *out)
     std::fprintf(out,
 "Usage: memtirl learn --method M [--wait] [--seed S] [--max-clusters K]\n"
 "                     [--max-iterations N] [--cancel-running] [--timeout SEC]\n"
-"                     [--summary-start MODE] [--lcm-url URL]\n"
+"                     [--summary-start MODE] [--incremental on|off]\n"
+"                     [--incremental-every N] [--incremental-seconds S] [--lcm-url URL]\n"
 "       memtirl status [--window SEC] [--lcm-url URL]\n"
 "       memtirl learn-files --mdp FILE --demos FILE --method M --out FILE [...]\n"
 "                           (learns in this process from files; see learn-files --help)\n"
@@ -81,6 +82,14 @@ void usage(FILE *out)
 "  --timeout SEC       give up waiting after SEC seconds, (0, 1000000] (default 600)\n"
 "  --summary-start M   start distribution of the policy summary: single,\n"
 "                      conveyor-empty-list, conveyor, uniform (default %s)\n"
+"  --incremental on|off  on: learn now (warm from the last model when the\n"
+"                      method is memtirl) and keep learning with these options\n"
+"                      after every N new demonstrations or S seconds; off: learn\n"
+"                      now and stop those updates (default: neither)\n"
+"  --incremental-every N   new demonstrations per update, 0..20000 (default 0:\n"
+"                      the daemon's --incremental-every)\n"
+"  --incremental-seconds S also update after S seconds with any new one,\n"
+"                      0..86400 (default 0: the daemon's --incremental-seconds)\n"
 "status   listens for --window SEC, (0, 1000000] (default 2.5), and prints the latest\n"
 "         LEARNER_STATUS, SIM_STATUS and EXECUTOR_STATUS heard.\n"
 "  --lcm-url URL       LCM URL (default $LCM_DEFAULT_URL; a udpm URL gets\n"
@@ -248,6 +257,29 @@ const char *status_state_name(int s)
     return "?";
 }
 
+const char *update_name(int u)
+{
+    switch (u) {
+    case memtirl::learned_model_t::UPDATE_REQUEST: return "on request";
+    case memtirl::learned_model_t::UPDATE_WARM: return "incremental, warm-started";
+    case memtirl::learned_model_t::UPDATE_COLD: return "incremental, from scratch";
+    }
+    return "?";
+}
+
+/** The change of a model against its parent (learned_model_t and learner_status_t share the fields). */
+void print_lineage(const char *indent, int update, int64_t parent, int added, int moved, double dw, int states,
+                   int b_added, int b_removed)
+{
+    if (parent == 0) {
+        std::printf("%slearned %s, no parent model\n", indent, update_name(update));
+        return;
+    }
+    std::printf("%slearned %s; against parent model %lld: %d demonstrations added, %d moved behaviour, "
+                "largest weight change %.4g, %d policy states changed, behaviours %+d/-%d\n",
+                indent, update_name(update), (long long)parent, added, moved, dw, states, b_added, b_removed);
+}
+
 const char *model_status_name(int s)
 {
     switch (s) {
@@ -297,6 +329,8 @@ void print_model(const memtirl::learned_model_t &m, int summary_start)
                 m.num_behaviours, m.num_behaviours == 1 ? "" : "s", m.num_demos, m.iterations,
                 m.seconds, m.objective);
     if (m.has_ile) std::printf("ILE %.6g (%.3f%% of |V*|)\n", m.ile, m.ile_pct);
+    print_lineage("", m.update, m.parent_model_id, m.demos_added, m.demos_moved, m.max_weight_change,
+                  m.policy_states_changed, m.behaviours_added, m.behaviours_removed);
     double start[OM_NUM_STATES];
     om_start_distribution(summary_start, start);
     for (int d = 0; d < m.num_behaviours; ++d) {
@@ -361,7 +395,9 @@ int cmd_learn(int argc, char **argv)
     double timeout = 600;
     int summary_start = OM_START_DEFAULT;
     BusOptions bus;
-    enum { kMethod = 256, kWait, kSeed, kClusters, kIter, kCancel, kTimeoutOpt, kUrl, kSummary };
+    int incremental = memtirl::learn_request_t::INCREMENTAL_KEEP, every = 0, every_s = 0;
+    enum { kMethod = 256, kWait, kSeed, kClusters, kIter, kCancel, kTimeoutOpt, kUrl, kSummary, kIncr, kEvery,
+           kEverySeconds };
     static const struct option opts[] = {
         {"method", required_argument, nullptr, kMethod},
         {"wait", no_argument, nullptr, kWait},
@@ -372,6 +408,9 @@ int cmd_learn(int argc, char **argv)
         {"timeout", required_argument, nullptr, kTimeoutOpt},
         {"lcm-url", required_argument, nullptr, kUrl},
         {"summary-start", required_argument, nullptr, kSummary},
+        {"incremental", required_argument, nullptr, kIncr},
+        {"incremental-every", required_argument, nullptr, kEvery},
+        {"incremental-seconds", required_argument, nullptr, kEverySeconds},
         MEMTIRL_CLI_BUS_OPTS,
         {"help", no_argument, nullptr, 'h'},
         {nullptr, 0, nullptr, 0}};
@@ -396,6 +435,14 @@ int cmd_learn(int argc, char **argv)
             if (!ok)
                 std::fprintf(stderr, "memtirl: %s: '%s' is not single, conveyor-empty-list, conveyor or uniform\n", n, v);
             break;
+        case kIncr:
+            ok = !std::strcmp(v, "on") || !std::strcmp(v, "off");
+            incremental = !std::strcmp(v, "on") ? memtirl::learn_request_t::INCREMENTAL_ON
+                                                : memtirl::learn_request_t::INCREMENTAL_OFF;
+            if (!ok) std::fprintf(stderr, "memtirl: %s: '%s' is neither on nor off\n", n, v);
+            break;
+        case kEvery: ok = !mt_opt_int(kProg, n, v, 0, 20000, &every); break;
+        case kEverySeconds: ok = !mt_opt_int(kProg, n, v, 0, 86400, &every_s); break;
         case 'h': usage(stdout); return kOk;
         default:
             if (bus.take(c, optarg)) break;
@@ -452,6 +499,9 @@ int cmd_learn(int argc, char **argv)
     req.seed = seed;
     req.max_clusters = int32_t(clusters);
     req.max_iterations = int32_t(iterations);
+    req.incremental = int8_t(incremental);
+    req.incremental_every = every;
+    req.incremental_seconds = every_s;
     if (memtirl::bus_publish(auth.get(), lcm, "LEARN_REQUEST", req) != 0) {
         std::fprintf(stderr, "memtirl: publishing LEARN_REQUEST failed\n");
         return kIo;
@@ -614,6 +664,16 @@ int cmd_status(int argc, char **argv)
                     (long long)s.refused_sender_full, (long long)s.refused_rate,
                     (long long)s.models_not_stored, s.senders_tracked);
         print_bus("", s.auth_accepted, s.auth_unsigned, s.auth_bad_mac, s.auth_replayed, s.auth_unknown_version, s.local_only_dropped);
+        if (s.incremental)
+            std::printf("  incremental: on, every %d new demonstrations%s%s; %d new since the last model, "
+                        "%lld updates\n", s.incremental_every, s.incremental_seconds > 0 ? " or " : "",
+                        s.incremental_seconds > 0 ? (std::to_string(s.incremental_seconds) + " s").c_str() : "",
+                        s.demos_since_model, (long long)s.incremental_updates);
+        else
+            std::printf("  incremental: off; %d demonstrations new since the last model\n", s.demos_since_model);
+        if (s.last_model_id > 0)
+            print_lineage("  last model: ", s.last_update, s.parent_model_id, s.demos_added, s.demos_moved,
+                          s.max_weight_change, s.policy_states_changed, s.behaviours_added, s.behaviours_removed);
         if (!s.last_error.empty()) std::printf("  last error: %s\n", s.last_error.c_str());
     } else {
         std::printf("LEARNER_STATUS: not heard in %.1f s\n", window);

@@ -23,6 +23,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "memtirl/daemon/incremental.hpp"
 #include "memtirl/daemon/limiter.hpp"
 #include "memtirl/bus_lcm.hpp"
 #include "memtirl/daemon/store.hpp"
@@ -30,6 +31,7 @@
 #include "memtirl/demonstration_label_t.hpp"
 #include "memtirl/learn_request_t.hpp"
 #include "memtirl/learned_model_t.hpp"
+#include "memtirl/learner/memtirl.hpp"
 #include "memtirl/learner/method.hpp"
 #include "memtirl/learner/metrics.hpp"
 #include "memtirl/learner/model_file.hpp"
@@ -80,11 +82,13 @@ struct Job {
     std::vector<ml::Trajectory> demos;
     std::vector<int64_t> demo_ids;
     std::vector<int> labels; ///< true behaviour per demo (evaluation), -1 unknown
+    std::optional<memtirl::learned_model_t> parent; ///< the last successful model: lineage, warm start
+    int8_t update = memtirl::learned_model_t::UPDATE_REQUEST;
 };
 
 struct JobResult {
     Request request;
-    memtirl::learned_model_t model; ///< model_id, seq, utime filled by the loop
+    memtirl::learned_model_t model{}; ///< model_id, seq, utime filled by the loop
     Clock::time_point learning_ended;
     Clock::time_point converted; ///< model built from the result
     Clock::time_point evaluated; ///< ILE done (== converted without one)
@@ -204,6 +208,22 @@ private:
     int64_t batch_accepted_ = 0;
 
     std::deque<Request> queue_;
+    /** Incremental mode (docs/learner-daemon.md, "Incremental mode"). */
+    struct Incremental {
+        bool on = false;
+        Request req;                ///< method, seed and limits of the updates
+        int32_t every = 16, seconds = 0;
+        Clock::time_point last{};   ///< the last update was dispatched
+        size_t held_at_last = 0;    ///< demonstrations held then
+        int64_t updates = 0;        ///< incremental models published
+    } inc_;
+    void incremental_from(const Request &req);
+    void maybe_incremental(Clock::time_point now);
+    int64_t demos_since_model() const;
+    /** The lineage fields of LEARNER_STATUS from the last published model. */
+    void show_lineage(const memtirl::learned_model_t &m);
+    /** The last STATUS_OK model: the parent of the next one. */
+    std::optional<memtirl::learned_model_t> last_ok_;
     bool running_ = false;
     Request running_req_;
     Clock::time_point last_progress_status_{};
@@ -304,6 +324,23 @@ int Daemon::init()
                      rep.models, (unsigned long long)rep.bytes_before_compaction,
                      (unsigned long long)rep.bytes_after_compaction);
     st_.last_model_id = store_.last_model_id();
+    if (!store_.last_model().empty()) {
+        // The store read it with the wire check: it decodes.
+        memtirl::learned_model_t m{};
+        if (m.decode(store_.last_model().data(), 0, int(store_.last_model().size())) ==
+            int(store_.last_model().size()))
+            last_ok_ = std::move(m);
+    }
+    if (last_ok_) show_lineage(*last_ok_);
+    inc_.every = cfg_.incremental_every;
+    inc_.seconds = cfg_.incremental_seconds;
+    if (cfg_.incremental) {
+        Request r;
+        r.method = cfg_.incremental_method;
+        r.seed = 1;
+        r.incremental = memtirl::learn_request_t::INCREMENTAL_ON;
+        incremental_from(r);
+    }
 
     if (!make_pipe(wake_) || mt_signals_install() != 0) {
         std::fprintf(stderr, "memtirl-learner: pipe or signal handlers: %s\n", std::strerror(errno));
@@ -564,9 +601,56 @@ void Daemon::on_request(const lcm::ReceiveBuffer *rbuf, const std::string &)
     } else {
         queue_.push_back(req);
     }
+    if (req.incremental == memtirl::learn_request_t::INCREMENTAL_ON) incremental_from(req);
+    else if (req.incremental == memtirl::learn_request_t::INCREMENTAL_OFF) inc_.on = false;
     if (cfg_.verbose)
         std::fprintf(stderr, "memtirl-learner: request %lld (%s) queued\n", (long long)req.request_id,
                      req.method.c_str());
+}
+
+void Daemon::incremental_from(const Request &req)
+{
+    inc_.on = true;
+    inc_.req = req;
+    inc_.req.incremental = memtirl::learn_request_t::INCREMENTAL_KEEP;
+    inc_.req.if_busy = memtirl::learn_request_t::IF_BUSY_QUEUE;
+    inc_.req.automatic = true;
+    inc_.every = req.incremental_every > 0 ? req.incremental_every : cfg_.incremental_every;
+    inc_.seconds = req.incremental_seconds > 0 ? req.incremental_seconds : cfg_.incremental_seconds;
+    inc_.last = Clock::now();
+}
+
+void Daemon::show_lineage(const memtirl::learned_model_t &m)
+{
+    st_.parent_model_id = m.parent_model_id;
+    st_.last_update = m.update;
+    st_.demos_added = m.demos_added;
+    st_.demos_moved = m.demos_moved;
+    st_.max_weight_change = m.max_weight_change;
+    st_.policy_states_changed = m.policy_states_changed;
+    st_.behaviours_added = m.behaviours_added;
+    st_.behaviours_removed = m.behaviours_removed;
+}
+
+int64_t Daemon::demos_since_model() const
+{
+    // The store only appends, and a run learns from every demonstration held
+    // when it starts: the last model saw the first num_demos of them.
+    const int64_t held = int64_t(store_.demos().size());
+    return std::max<int64_t>(0, held - (last_ok_ ? last_ok_->num_demos : 0));
+}
+
+void Daemon::maybe_incremental(Clock::time_point now)
+{
+    // Requests first; one update at a time. Counting from the last dispatch
+    // (not the last model) keeps a failing update from being retried at once.
+    if (!inc_.on || running_ || !queue_.empty()) return;
+    const int64_t held = int64_t(store_.demos().size());
+    const int64_t fresh = std::min(demos_since_model(), held - int64_t(inc_.held_at_last));
+    if (!update_due(fresh, inc_.every, seconds_between(inc_.last, now), inc_.seconds)) return;
+    queue_.push_back(inc_.req);
+    inc_.last = now;
+    inc_.held_at_last = size_t(held);
 }
 
 void Daemon::commit_batch()
@@ -605,6 +689,11 @@ void Daemon::publish_status(Clock::time_point now)
     st_.store_damaged_bytes = int64_t(store_.damaged_bytes());
     st_.store_cut_bytes = int64_t(cut_bytes_at_start_);
     st_.senders_tracked = int32_t(limiter_.tracked());
+    st_.incremental = inc_.on ? 1 : 0;
+    st_.incremental_every = inc_.every;
+    st_.incremental_seconds = inc_.seconds;
+    st_.demos_since_model = int32_t(demos_since_model());
+    st_.incremental_updates = inc_.updates;
     const memtirl_auth_counters_t ac = memtirl_bus_auth_counters(auth_.get());
     st_.auth_accepted = ac.accepted;
     st_.auth_unsigned = ac.unsigned_msgs;
@@ -619,7 +708,7 @@ void Daemon::reply_failed(const Request &req, const std::string &why)
 {
     // A request that never ran gets an answer so that a waiting client can
     // stop waiting; it is no model, so it has id 0 and is not stored.
-    memtirl::learned_model_t m;
+    memtirl::learned_model_t m{};
     m.utime = wall_utime();
     m.seq = model_seq_++;
     m.model_id = 0;
@@ -668,6 +757,13 @@ void Daemon::maybe_dispatch()
         }
     }
     if (!all_labelled) job.labels.clear();
+    job.parent = last_ok_;
+    if (req.automatic || req.incremental == memtirl::learn_request_t::INCREMENTAL_ON) {
+        inc_.held_at_last = std::max(inc_.held_at_last, demos.size());
+        const bool warm = last_ok_ && req.method == "memtirl" && last_ok_->method == "memtirl" &&
+                          last_ok_->num_behaviours > 0;
+        job.update = warm ? memtirl::learned_model_t::UPDATE_WARM : memtirl::learned_model_t::UPDATE_COLD;
+    }
     cancel_.store(false);
     running_ = true;
     running_req_ = req;
@@ -743,6 +839,11 @@ void Daemon::finish(JobResult &&r)
         return;
     }
     io_error_ = false;
+    show_lineage(m);
+    if (m.status == memtirl::learned_model_t::STATUS_OK) {
+        if (r.request.automatic) ++inc_.updates;
+        last_ok_ = m;
+    }
     const double ms = seconds_between(r.learning_ended, Clock::now()) * 1e3;
     std::fprintf(stderr,
                  "memtirl-learner: request %lld: model %lld (%s, %d behaviours, status %d) "
@@ -860,8 +961,19 @@ JobResult Daemon::run_job(Job &job)
         (void)ignored;
         return !cancel_.load();
     };
-    auto res = method->learn(mdp_, job.demos, opt, progress);
+    ml::MemtirlWarmStart warm;
+    if (job.update == memtirl::learned_model_t::UPDATE_WARM) warm = warm_start_from(*job.parent, job.demo_ids);
+    ml::Expected<ml::MultiTaskResult> res = Status::invalid("not run");
+    if (warm.theta.size() > 0) {
+        auto mo = ml::memtirl_options_from(opt);
+        res = mo ? ml::memtirl_learn_warm(mdp_, job.demos, *mo, warm, progress) : ml::Expected<ml::MultiTaskResult>(mo.status());
+    } else {
+        if (job.update == memtirl::learned_model_t::UPDATE_WARM) job.update = memtirl::learned_model_t::UPDATE_COLD;
+        res = method->learn(mdp_, job.demos, opt, progress);
+    }
     r.learning_ended = Clock::now();
+    m.update = job.update;
+    m.parent_model_id = job.parent ? job.parent->model_id : 0;
     r.converted = r.evaluated = r.learning_ended;
     m.seconds = seconds_between(t0, r.learning_ended);
     if (!res) {
@@ -882,6 +994,8 @@ JobResult Daemon::run_job(Job &job)
     m.request_id = job.request.request_id;
     m.method = job.request.method;
     m.seconds = seconds;
+    m.update = job.update;
+    if (job.parent) set_change(m, compare_models(*job.parent, m));
     bool finite = std::isfinite(m.objective);
     for (const auto &b : m.behaviours)
         for (double w : b.weights) finite = finite && std::isfinite(w);
@@ -978,7 +1092,10 @@ int Daemon::run()
         }
         now = Clock::now();
         if (n > 0 && (fds[1].revents & POLLIN)) handle_worker_events(now);
-        if (!stop) maybe_dispatch();
+        if (!stop) {
+            maybe_incremental(now);
+            maybe_dispatch();
+        }
         if (now >= next_status) {
             publish_status(now);
             log_rejections(now, false);

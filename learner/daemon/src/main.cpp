@@ -10,6 +10,7 @@
 #include "memtirl/daemon/daemon.hpp"
 #include "memtirl/demonstration_t.hpp"
 #include "memtirl/learned_model_t.hpp"
+#include "memtirl/learner/method.hpp"
 #include "memtirl/onion_mdp.h"
 #include "memtirl/proc.h"
 
@@ -65,6 +66,18 @@ void usage(FILE *out)
 "                      drops new ones, 30..1000000 (default 10000)\n"
 "  --republish SEC     re-publish the last model every SEC seconds, [0, 86400]\n"
 "                      (default 0: only at start and after each run)\n"
+"  --incremental       incremental mode from the start (off by default; a\n"
+"                      LEARN_REQUEST with incremental ON turns it on too): after\n"
+"                      every --incremental-every new demonstrations, or\n"
+"                      --incremental-seconds with any new one, learn again over\n"
+"                      all of them, warm-started from the last model (memtirl),\n"
+"                      and publish the model with its parent and what changed\n"
+"  --incremental-every N   new demonstrations per update, 1..20000 (default 16)\n"
+"  --incremental-seconds S also update S seconds after the last update when any\n"
+"                      demonstration is new, 0..86400 (default 0: never by time)\n"
+"  --incremental-method M  method of the updates of --incremental (default\n"
+"                      memtirl, the one with a warm start; others learn from\n"
+"                      scratch each time)\n"
 "  --verbose           log every request\n"
 MEMTIRL_BUS_OPTIONS_HELP
 "  -h, --help          this text\n"
@@ -103,7 +116,7 @@ int main(int argc, char **argv)
     DaemonConfig cfg;
     enum { kUrl = 256, kRecv, kStore, kHz, kProg, kExperts, kLabels, kStart, kSteps, kMaxDemos,
            kMaxQueue, kRepub, kVerbose, kLcmQueue, kMaxStoreBytes, kPerSender, kSenderRate,
-           kSenderBurst, kMaxSenders, kKey, kNoAuth, kMulti };
+           kSenderBurst, kMaxSenders, kKey, kNoAuth, kMulti, kIncr, kIncrEvery, kIncrSeconds, kIncrMethod };
     static const struct option opts[] = {
         {"lcm-url", required_argument, nullptr, kUrl},
         {"recv-buf", required_argument, nullptr, kRecv},
@@ -127,6 +140,10 @@ int main(int argc, char **argv)
         {"key-file", required_argument, nullptr, kKey},
         {"no-auth", no_argument, nullptr, kNoAuth},
         {"multi-host", no_argument, nullptr, kMulti},
+        {"incremental", no_argument, nullptr, kIncr},
+        {"incremental-every", required_argument, nullptr, kIncrEvery},
+        {"incremental-seconds", required_argument, nullptr, kIncrSeconds},
+        {"incremental-method", required_argument, nullptr, kIncrMethod},
         {"help", no_argument, nullptr, 'h'},
         {nullptr, 0, nullptr, 0}};
     int c, li = -1;
@@ -161,6 +178,14 @@ int main(int argc, char **argv)
         case kSenderRate: ok = !mt_opt_double(kProgName, n, v, 0, 1e7, 0, &cfg.sender_rate); break;
         case kSenderBurst: ok = !mt_opt_double(kProgName, n, v, 1, 1e7, 0, &cfg.sender_burst); break;
         case kMaxSenders: ok = !mt_opt_int(kProgName, n, v, 1, 1000000, &i); cfg.max_senders = size_t(i); break;
+        case kIncr: cfg.incremental = true; break;
+        case kIncrEvery: ok = !mt_opt_int(kProgName, n, v, 1, 20000, &cfg.incremental_every); break;
+        case kIncrSeconds: ok = !mt_opt_int(kProgName, n, v, 0, 86400, &cfg.incremental_seconds); break;
+        case kIncrMethod:
+            cfg.incremental_method = v;
+            ok = memtirl::learner::make_method(cfg.incremental_method) != nullptr;
+            if (!ok) std::fprintf(stderr, "memtirl-learner: %s: no method '%s'\n", n, v);
+            break;
         case 'h': usage(stdout); return memtirl::daemon::kExitOk;
         default: usage(stderr); return memtirl::daemon::kExitUsage;
         }

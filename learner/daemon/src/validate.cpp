@@ -192,7 +192,22 @@ Reject parse_request(const uint8_t *data, size_t len, Request *out, std::string 
             long(msg.max_iterations), long(kMaxRequestIterations));
         return Reject::kRequest;
     }
+    if (msg.incremental < memtirl::learn_request_t::INCREMENTAL_KEEP ||
+        msg.incremental > memtirl::learn_request_t::INCREMENTAL_OFF) {
+        say(why, "request %ld: incremental %ld is not KEEP, ON or OFF", long(msg.request_id),
+            long(msg.incremental));
+        return Reject::kRequest;
+    }
+    if (msg.incremental_every < 0 || msg.incremental_every > kMaxIncrementalEvery ||
+        msg.incremental_seconds < 0 || msg.incremental_seconds > kMaxIncrementalSeconds) {
+        say(why, "request %ld: incremental_every %ld or incremental_seconds %ld out of range (0..20000, 0..86400)",
+            long(msg.request_id), long(msg.incremental_every), long(msg.incremental_seconds));
+        return Reject::kRequest;
+    }
     if (out) {
+        out->incremental = msg.incremental;
+        out->incremental_every = msg.incremental_every;
+        out->incremental_seconds = msg.incremental_seconds;
         out->request_id = msg.request_id;
         out->method = msg.method;
         out->if_busy = msg.if_busy;

@@ -149,6 +149,9 @@ memtirl::learn_request_t good_request()
     r.seed = 3;
     r.max_clusters = 6;
     r.max_iterations = 0;
+    r.incremental = memtirl::learn_request_t::INCREMENTAL_KEEP;
+    r.incremental_every = 0;
+    r.incremental_seconds = 0;
     return r;
 }
 Reject check_request(const memtirl::learn_request_t &r, Request *out = nullptr)
@@ -183,6 +186,20 @@ TEST(Validate, Requests)
     r = good_request();
     r.max_iterations = -3;
     EXPECT_EQ(check_request(r), Reject::kRequest);
+    r = good_request();
+    r.incremental = 3;
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r.incremental = memtirl::learn_request_t::INCREMENTAL_ON;
+    r.incremental_every = -1;
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r.incremental_every = 16;
+    r.incremental_seconds = kMaxIncrementalSeconds + 1;
+    EXPECT_EQ(check_request(r), Reject::kRequest);
+    r.incremental_seconds = 30;
+    ASSERT_EQ(check_request(r, &q), Reject::kNone);
+    EXPECT_EQ(int(q.incremental), int(memtirl::learn_request_t::INCREMENTAL_ON));
+    EXPECT_EQ(q.incremental_every, 16);
+    EXPECT_EQ(q.incremental_seconds, 30);
     r = good_request();
     r.method = std::string(600, 'a');
     EXPECT_EQ(check_request(r), Reject::kSize);

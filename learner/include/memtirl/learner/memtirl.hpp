@@ -109,5 +109,47 @@ Expected<MultiTaskResult> memtirl_learn(const TabularMdp &mdp, const std::vector
  *  "noise" (0/1), "noise_prior_mean", "noise_prior_sigma", "alpha") onto MemtirlOptions. */
 Expected<MemtirlOptions> memtirl_options_from(const MethodOptions &options);
 
+/** What an incremental update starts from: the previous model. */
+struct MemtirlWarmStart {
+    /** K x D reward weights of the previous model's behaviours, or (K+1) x D
+     *  with each cluster's logit noise level (K rows: the prior mean). */
+    Eigen::MatrixXd theta;
+    /** Per demonstration: its behaviour in the previous model (0..D-1), or -1
+     *  for one the previous model did not see. */
+    std::vector<int> assignment;
+    /** Split candidates tried per update (each one converge of the ascent):
+     *  the bound on the extra work that lets a new behaviour be found. */
+    int split_tries = 2;
+    /** Run the cluster-removal moves in any case; when false they run only
+     *  if the update changed the partition of the demonstrations the
+     *  previous model saw (or a split was kept). */
+    bool removal_moves = true;
+};
+
+/** What memtirl_learn_warm did, for status and tests. */
+struct MemtirlWarmReport {
+    int splits_tried = 0;
+    int splits_accepted = 0;  ///< 0 or 1: the best split, when it beat the warm state
+    double warm_score = 0.0;  ///< score of the converged warm state before any split
+    bool removal_ran = false; ///< the removal moves ran on the warm state
+};
+
+/**
+ * Incremental ME-MTIRL (docs/learner-daemon.md, "Incremental mode"): converges
+ * the ascent over all of @p demos from the previous model (its weights, its
+ * assignment of the demonstrations it saw, new ones to the behaviour that
+ * explains them best), runs the removal moves (a behaviour is removed only
+ * when the Dirichlet-process evidence of the clustering rises; see
+ * removal_moves), then screens up to warm.split_tries new clusters seeded
+ * from the demonstrations the model explains worst (a few outer iterations
+ * each), converges the best one that raises the evidence and keeps it if it
+ * still does.
+ * options.restarts and options.seed are not used (no random restart).
+ */
+Expected<MultiTaskResult> memtirl_learn_warm(const TabularMdp &mdp, const std::vector<Trajectory> &demos,
+                                             const MemtirlOptions &options, const MemtirlWarmStart &warm,
+                                             const ProgressCallback &progress = {},
+                                             MemtirlWarmReport *report = nullptr);
+
 } // namespace memtirl::learner
 #endif

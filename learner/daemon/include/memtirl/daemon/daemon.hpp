@@ -45,6 +45,12 @@ struct DaemonConfig {
     std::string key_file;         ///< bus key (empty: $MEMTIRL_KEY_FILE); see docs/security.md
     bool no_auth = false;         ///< neither sign nor verify (lcm-spy-only debugging)
     bool multi_host = false;      ///< allow ttl > 0 and datagrams from other hosts
+    // Incremental mode (docs/learner-daemon.md, "Incremental mode"); a
+    // LEARN_REQUEST with INCREMENTAL_ON turns it on as well.
+    bool incremental = false;     ///< on from the start, with incremental_method
+    int incremental_every = 16;   ///< an update after this many new demonstrations
+    int incremental_seconds = 0;  ///< or this long after the last one with any new; 0 = never by time
+    std::string incremental_method = "memtirl";
 };
 
 /** Exit codes of memtirl-learner (also in --help), from the project's one

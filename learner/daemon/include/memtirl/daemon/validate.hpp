@@ -63,6 +63,9 @@ Reject parse_demonstration(const uint8_t *data, size_t len, Demo *out, std::stri
 constexpr size_t kMaxMethodName = MEMTIRL_WIRE_MAX_STRING_learn_request_t_method;
 /** Upper bound on max_iterations a request may ask for. */
 constexpr int32_t kMaxRequestIterations = 1000000;
+/** Bounds of a request's incremental_every and incremental_seconds. */
+constexpr int32_t kMaxIncrementalEvery = 20000;
+constexpr int32_t kMaxIncrementalSeconds = 86400;
 
 /** A decoded and checked LEARN_REQUEST. */
 struct Request {
@@ -72,6 +75,10 @@ struct Request {
     int64_t seed = 0;
     int32_t max_clusters = 0;
     int32_t max_iterations = 0;
+    int8_t incremental = 0;          ///< learn_request_t.INCREMENTAL_*
+    int32_t incremental_every = 0;   ///< 0 = the daemon's --incremental-every
+    int32_t incremental_seconds = 0; ///< 0 = the daemon's --incremental-seconds
+    bool automatic = false;          ///< made by the daemon's incremental mode, never received
 };
 
 /**
