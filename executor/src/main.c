@@ -30,6 +30,7 @@
 
 #include "memtirl/behaviours.h"
 #include "memtirl/executor.h"
+#include "memtirl/follow.h"
 #include "memtirl/proc.h"
 #include "memtirl_arm_command_t.h"
 #include "memtirl_arm_result_t.h"
@@ -80,6 +81,7 @@ typedef struct options {
     const char *key_file;
     int no_auth;
     int multi_host;
+    int follow_models; /* evaluate --follow: models to evaluate, 0 = until a signal, -1 = no --follow */
 } options_t;
 
 /* The one state struct of the process. */
@@ -112,6 +114,7 @@ typedef struct executor {
     ex_model_t model;
     int have_model;
     int behaviour_index[EX_MAX_BEHAVIOURS]; /* index into the experts file */
+    ex_follow_t follow;                     /* evaluate --follow: the next model */
 
     /* batch accounting of the current evaluation run */
     int collecting;
@@ -298,8 +301,13 @@ static void on_model(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         report(st, "LEARNED_MODEL rejected: %s", why);
         return;
     }
-    if (st->have_model)
-        return; /* the run in progress keeps the model it started with */
+    if (st->have_model) {
+        /* The run in progress keeps the model it started with; --follow
+         * evaluates the newest one heard after it. */
+        if (st->opt.follow_models >= 0 && ex_follow_offer(&st->follow, &m))
+            info(st, "model %" PRId64 " heard; evaluated after the current one", m.model_id);
+        return;
+    }
     st->model = m;
     st->have_model = 1;
     info(st, "model %" PRId64 " (%s) with %d behaviours", m.model_id, m.method, m.num_behaviours);
@@ -963,6 +971,10 @@ static void usage(FILE *f)
 "  --min-steps N          expert: shortest segment published when the world breaks an\n"
 "                         episode early (default 4); shorter ones are dropped\n"
 "  --batches N            evaluate: simulator batches per behaviour, 1..100000 (default 3)\n"
+"  --follow [N]           evaluate: after each table wait for a newer LEARNED_MODEL\n"
+"                         (a learner in incremental mode publishes one per update)\n"
+"                         and evaluate it too, the newest heard, until N models are\n"
+"                         done (1..10^6; default: until SIGINT/SIGTERM); not with --model\n"
 "  --seed N               seed of targets, behaviour switching and the simulator reset,\n"
 "                         0..2^63-1 (default 1)\n"
 "  --no-reset             expert: run in the simulator's current run instead of\n"
@@ -1017,7 +1029,7 @@ static int parse_options(int argc, char **argv, options_t *o)
     enum { O_MODEL = 256, O_EXPERTS, O_EPISODES, O_STEPS, O_MIN_STEPS, O_BATCHES, O_SEED,
            O_NO_RESET, O_SIM_SPEED, O_RESULT_TO, O_WORLD_TO, O_SIM_TO, O_STARTUP_TO,
            O_RECOVER_TO, O_MODEL_TO, O_IDLE_TO, O_MAX_INT, O_MAX_FAIL, O_DEMO_BASE, O_LCM, O_MODE,
-           O_KEY, O_NOAUTH, O_MULTI };
+           O_KEY, O_NOAUTH, O_MULTI, O_FOLLOW };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},
         {"verbose", no_argument, NULL, 'v'},
@@ -1045,6 +1057,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         {"key-file", required_argument, NULL, O_KEY},
         {"no-auth", no_argument, NULL, O_NOAUTH},
         {"multi-host", no_argument, NULL, O_MULTI},
+        {"follow", optional_argument, NULL, O_FOLLOW},
         {NULL, 0, NULL, 0}};
     int c, bad = 0, li = -1;
     while ((c = getopt_long(argc, argv, "hv", longopts, &li)) != -1) {
@@ -1068,6 +1081,11 @@ static int parse_options(int argc, char **argv, options_t *o)
         case O_KEY: o->key_file = a; break;
         case O_NOAUTH: o->no_auth = 1; break;
         case O_MULTI: o->multi_host = 1; break;
+        case O_FOLLOW:
+            o->follow_models = 0;
+            if (a)
+                bad |= mt_opt_int(PROG, n, a, 1, 1000000, &o->follow_models);
+            break;
         case O_EXPERTS: o->experts_file = a; break;
         case O_EPISODES: bad |= mt_opt_int(PROG, n, a, 0, 100000000, &o->episodes); break;
         case O_STEPS: bad |= mt_opt_int(PROG, n, a, 1, EX_MAX_STEPS, &o->steps); break;
@@ -1098,6 +1116,10 @@ static int parse_options(int argc, char **argv, options_t *o)
     }
     if (o->min_steps > o->steps)
         o->min_steps = o->steps;
+    if (o->follow_models >= 0 && (o->mode != MEMTIRL_EXECUTOR_STATUS_T_MODE_EVALUATE || o->model_file)) {
+        fprintf(stderr, "memtirl-executor: --follow needs --mode evaluate and no --model\n");
+        return -1;
+    }
     return 0;
 }
 
@@ -1132,6 +1154,38 @@ static int match_experts(executor_t *st)
     return 0;
 }
 
+static int cond_next_model(executor_t *st, const void *arg)
+{
+    (void)arg;
+    return st->follow.have_next;
+}
+
+/* evaluate --follow: one table per model, the next being the newest model
+ * heard meanwhile (memtirl/follow.h). */
+static int run_evaluate_follow(executor_t *st)
+{
+    ex_follow_init(&st->follow, st->model.model_id);
+    for (int done = 1;; ++done) {
+        int rc = run_evaluate(st);
+        if (rc != MT_EXIT_OK || mt_signals_received() ||
+            (st->opt.follow_models > 0 && done >= st->opt.follow_models))
+            return rc;
+        st->state = MEMTIRL_EXECUTOR_STATUS_T_STATE_WAITING;
+        publish_status(st);
+        /* Idle between tables: a simulator restart meanwhile is not ours to
+         * handle (the next table resets it anyway). */
+        int w = W_TIMEOUT;
+        while (!st->follow.have_next && w != W_STOP) {
+            st->restart_pending = 0;
+            w = pump_until(st, cond_next_model, NULL, MAX_TIMEOUT_S);
+        }
+        if (!ex_follow_take(&st->follow, &st->model))
+            return MT_EXIT_OK; /* a signal */
+        if ((rc = match_experts(st)) != MT_EXIT_OK)
+            return rc;
+    }
+}
+
 static int cond_have_model(executor_t *st, const void *arg)
 {
     (void)arg;
@@ -1161,6 +1215,7 @@ int main(int argc, char **argv)
     o->max_interruptions = 5;
     o->max_failures = 10;
     o->demo_id_base = -1;
+    o->follow_models = -1;
     if (parse_options(argc, argv, o) != 0)
         return MT_EXIT_USAGE;
     mt_log_init(&st.log, PROG, 1.0);
@@ -1271,7 +1326,9 @@ int main(int argc, char **argv)
         }
         goto out;
     }
-    rc = o->mode == MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT ? run_expert(&st) : run_evaluate(&st);
+    rc = o->mode == MEMTIRL_EXECUTOR_STATUS_T_MODE_EXPERT ? run_expert(&st)
+         : o->follow_models >= 0                          ? run_evaluate_follow(&st)
+                                                          : run_evaluate(&st);
 
 out:
     if (rc != MT_EXIT_OK)

@@ -15,7 +15,7 @@
 //         (>= 90 % of the third's demonstrations in it, >= 90 % of it theirs).
 // Options: --experts FILE (default the three-behaviour file of the tests),
 // --removal 0|1 (MemtirlWarmStart::removal_moves, default 1), --splits N
-// (MemtirlWarmStart::split_tries, default 2).
+// (MemtirlWarmStart::split_tries, default 1).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -84,7 +84,7 @@ void extend(const Bench &b, std::vector<Trajectory> &demos, const std::vector<in
 }
 
 bool g_removal = true; // --removal: MemtirlWarmStart::removal_moves
-int g_splits = 2;      // --splits: MemtirlWarmStart::split_tries
+int g_splits = 1;      // --splits: MemtirlWarmStart::split_tries
 
 MemtirlWarmStart warm_from(const MultiTaskResult &r, size_t total)
 {

@@ -84,6 +84,7 @@ struct Job {
     std::vector<int> labels; ///< true behaviour per demo (evaluation), -1 unknown
     std::optional<memtirl::learned_model_t> parent; ///< the last successful model: lineage, warm start
     int8_t update = memtirl::learned_model_t::UPDATE_REQUEST;
+    bool removal_moves = true; ///< MemtirlWarmStart::removal_moves of a warm update
 };
 
 struct JobResult {
@@ -100,6 +101,8 @@ constexpr int kRejectKinds = 8;
 /** Why an otherwise valid demonstration was not accepted (status counters refused_*). */
 enum Refusal { kRefusedDisk = 0, kRefusedFull, kRefusedSenderFull, kRefusedRate, kRefusalKinds };
 const char *const kRefusalNames[kRefusalKinds] = {"disk", "full", "sender-share", "rate"};
+/** Warm updates between two that run the removal moves unconditionally. */
+constexpr int64_t kRemovalEvery = 4;
 /** How long a shutdown waits for the learning thread before leaving it behind. */
 constexpr int kWorkerStopMs = 700;
 
@@ -216,6 +219,7 @@ private:
         Clock::time_point last{};   ///< the last update was dispatched
         size_t held_at_last = 0;    ///< demonstrations held then
         int64_t updates = 0;        ///< incremental models published
+        int64_t warm_dispatched = 0;
     } inc_;
     void incremental_from(const Request &req);
     void maybe_incremental(Clock::time_point now);
@@ -763,6 +767,10 @@ void Daemon::maybe_dispatch()
         const bool warm = last_ok_ && req.method == "memtirl" && last_ok_->method == "memtirl" &&
                           last_ok_->num_behaviours > 0;
         job.update = warm ? memtirl::learned_model_t::UPDATE_WARM : memtirl::learned_model_t::UPDATE_COLD;
+        // The removal moves cost about as much as the rest of an update; they
+        // run whenever the update changes the clustering and, to catch a
+        // behaviour whose evidence faded slowly, on every kRemovalEvery-th one.
+        if (warm) job.removal_moves = inc_.warm_dispatched++ % kRemovalEvery == 0;
     }
     cancel_.store(false);
     running_ = true;
@@ -963,6 +971,7 @@ JobResult Daemon::run_job(Job &job)
     };
     ml::MemtirlWarmStart warm;
     if (job.update == memtirl::learned_model_t::UPDATE_WARM) warm = warm_start_from(*job.parent, job.demo_ids);
+    warm.removal_moves = job.removal_moves;
     ml::Expected<ml::MultiTaskResult> res = Status::invalid("not run");
     if (warm.theta.size() > 0) {
         auto mo = ml::memtirl_options_from(opt);

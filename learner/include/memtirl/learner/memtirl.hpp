@@ -119,7 +119,7 @@ struct MemtirlWarmStart {
     std::vector<int> assignment;
     /** Split candidates tried per update (each one converge of the ascent):
      *  the bound on the extra work that lets a new behaviour be found. */
-    int split_tries = 2;
+    int split_tries = 1;
     /** Run the cluster-removal moves in any case; when false they run only
      *  if the update changed the partition of the demonstrations the
      *  previous model saw (or a split was kept). */
