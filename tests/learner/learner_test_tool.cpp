@@ -9,7 +9,7 @@
 //   watch-status record the latest counts of every status into a file
 //   ingest       publish at a rate and measure how fast the daemon accepts
 //   send-raw     publish raw bytes (a type's fingerprint + hex) on a channel
-//   watch-models append every LEARNED_MODEL heard (id, utime, request, status) to a file
+//   watch-models append every LEARNED_MODEL heard (id, utime, request, status, lineage) to a file
 //   check-models check such a file: no model_id names two different models
 //
 // Exit 0 when the check holds, 1 when it does not, 2 on bad usage or setup.
@@ -385,8 +385,12 @@ struct ModelLog {
     FILE *out = nullptr;
     static void cb(const lcm::ReceiveBuffer *, const std::string &, const memtirl::learned_model_t *m, ModelLog *w)
     {
-        std::fprintf(w->out, "%lld %lld %lld %d\n", (long long)m->model_id, (long long)m->utime,
-                     (long long)m->request_id, m->status);
+        // id utime request status, then (tools/experiment/incremental_figure.sh)
+        // demos behaviours has_ile ile_pct update parent added moved.
+        std::fprintf(w->out, "%lld %lld %lld %d %d %d %d %.6g %d %lld %d %d\n", (long long)m->model_id,
+                     (long long)m->utime, (long long)m->request_id, m->status, m->num_demos, m->num_behaviours,
+                     m->has_ile, m->ile_pct, m->update, (long long)m->parent_model_id, m->demos_added,
+                     m->demos_moved);
         std::fflush(w->out);
     }
 };
@@ -422,6 +426,8 @@ int cmd_check_models(const Args &a)
     int st;
     long lines = 0, reused = 0;
     while (std::fscanf(f, "%lld %lld %lld %d", &id, &ut, &req, &st) == 4) {
+        for (int ch = std::fgetc(f); ch != EOF && ch != '\n'; ch = std::fgetc(f)) {
+        } // the lineage columns
         ++lines;
         if (id == 0) continue; // an answer that is no model
         auto it = first_utime.find(id);

@@ -52,9 +52,9 @@ static void record_outcome(table_state_t *st, const memtirl_sort_outcome_t *m)
     const char *matched = m->behaviour >= 0 && m->behaviour < st->num_matched
                               ? st->matched[m->behaviour]
                               : m->behaviour_name;
-    fprintf(st->csv, "%s,%s,%lld,%d,%d,%d,%d,%d,%d,%d,%d,%d,%s\n", st->label, m->behaviour_name,
+    fprintf(st->csv, "%s,%s,%lld,%d,%d,%d,%d,%d,%d,%d,%d,%d,%s,%lld\n", st->label, m->behaviour_name,
             (long long)st->seed, m->behaviour, m->batches, m->tp, m->fp, m->fn, m->tn, m->onions_seen,
-            m->failed_actions, m->pick_place_cycles, matched);
+            m->failed_actions, m->pick_place_cycles, matched, (long long)m->model_id);
     fflush(st->csv);
     st->received++;
 }
@@ -171,7 +171,7 @@ static void usage(FILE *f)
             "usage: memtirl-sort-table --csv FILE --label TEXT [options]\n"
             "Appends one CSV row per SORT_OUTCOME message heard:\n"
             "  label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
-            "failed_actions,pick_place_cycles,matched_expert\n"
+            "failed_actions,pick_place_cycles,matched_expert,model_id\n"
             "(a header is written when FILE is new or empty).\n\n"
             "options:\n"
             "  --csv FILE      output file (appended)\n"
@@ -271,7 +271,7 @@ int main(int argc, char **argv)
     }
     if (ftell(st.csv) == 0)
         fprintf(st.csv, "label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
-                        "failed_actions,pick_place_cycles,matched_expert\n");
+                        "failed_actions,pick_place_cycles,matched_expert,model_id\n");
     char berr[512];
     if (memtirl_bus_url_check(url, multi_host, berr, sizeof berr) != 0) {
         fprintf(stderr, "memtirl-sort-table: %s\n", berr);
