@@ -13,6 +13,10 @@
 //         0: only the third), a warm update every K; prints after how many of
 //         the third's demonstrations a model first has a cluster for it
 //         (>= 90 % of the third's demonstrations in it, >= 90 % of it theirs).
+//   spread [--n N] [--seed S]
+//         how precise the reported objective is: N demonstrations of the two
+//         behaviours, cold runs with seeds 1-5, and the warm update from the
+//         seed-1 model converged to gradient 1e-5 (default), 1e-8 and 1e-9.
 // Options: --experts FILE (default the three-behaviour file of the tests),
 // --removal 0|1 (MemtirlWarmStart::removal_moves, default 1), --splits N
 // (MemtirlWarmStart::split_tries, default 1).
@@ -193,6 +197,37 @@ int cmd_third(const Bench &b, int seeds, uint64_t first_seed, int every, int max
     return 0;
 }
 
+int cmd_spread(const Bench &b, int n, uint64_t seed)
+{
+    std::vector<Trajectory> demos;
+    extend(b, demos, {0, 1}, n, seed);
+    Expected<MultiTaskResult> base = Status::invalid("");
+    for (uint64_t s = 1; s <= 5; ++s) {
+        MemtirlOptions o;
+        o.seed = s;
+        Expected<MultiTaskResult> c = memtirl_learn(b.mdp, demos, o);
+        if (!c)
+            return 70;
+        std::printf("cold seed %llu: objective %.10f, %zu behaviours\n", (unsigned long long)s, c->objective,
+                    c->behaviours.size());
+        if (s == 1)
+            base = std::move(c);
+    }
+    for (double tol : {1e-5, 1e-8, 1e-9}) {
+        MemtirlOptions o;
+        o.gradient_tolerance = tol;
+        if (tol < 1e-5) {
+            o.theta_iterations = 300;
+            o.max_outer_iterations = 40;
+        }
+        Expected<MultiTaskResult> w = memtirl_learn_warm(b.mdp, demos, o, warm_from(*base, demos.size()));
+        if (!w)
+            return 70;
+        std::printf("warm from seed 1, gradient tolerance %g: objective %.10f\n", tol, w->objective);
+    }
+    return 0;
+}
+
 std::vector<int> parse_list(const char *s)
 {
     std::vector<int> out;
@@ -207,14 +242,14 @@ std::vector<int> parse_list(const char *s)
 
 int main(int argc, char **argv)
 {
-    if (argc < 2 || (std::strcmp(argv[1], "cost") && std::strcmp(argv[1], "third"))) {
-        std::fprintf(stderr, "usage: memtirl_incremental_bench cost|third [options] (see the source's header)\n");
+    if (argc < 2 || (std::strcmp(argv[1], "cost") && std::strcmp(argv[1], "third") && std::strcmp(argv[1], "spread"))) {
+        std::fprintf(stderr, "usage: memtirl_incremental_bench cost|third|spread [options] (see the source's header)\n");
         return 64;
     }
     std::string experts = std::string(MEMTIRL_SOURCE_DIR) + "/learner/tests/data/three_behaviours.ini";
     std::vector<int> sizes = {64, 128, 256, 512, 1024};
     uint64_t seed = 1;
-    int reps = 3, seeds = 10, every = 16, max_own = 64, mix = 1;
+    int reps = 3, seeds = 10, every = 16, max_own = 64, mix = 1, n = 64;
     for (int i = 2; i + 1 < argc; i += 2) {
         const std::string o = argv[i];
         const char *v = argv[i + 1];
@@ -226,6 +261,7 @@ int main(int argc, char **argv)
         else if (o == "--max-own") max_own = std::max(1, std::atoi(v));
         else if (o == "--mix") mix = std::atoi(v);
         else if (o == "--experts") experts = v;
+        else if (o == "--n") n = std::max(4, std::atoi(v));
         else if (o == "--removal") g_removal = std::atoi(v) != 0;
         else if (o == "--splits") g_splits = std::max(0, std::atoi(v));
         else {
@@ -236,6 +272,8 @@ int main(int argc, char **argv)
     Bench b;
     if (!setup(b, experts))
         return 66;
+    if (std::strcmp(argv[1], "spread") == 0)
+        return cmd_spread(b, n, seed);
     return std::strcmp(argv[1], "cost") == 0 ? cmd_cost(b, sizes, seed, reps)
                                              : cmd_third(b, seeds, seed, every, max_own, mix != 0);
 }
