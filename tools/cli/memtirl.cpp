@@ -280,6 +280,33 @@ void print_lineage(const char *indent, int update, int64_t parent, int added, in
                 indent, update_name(update), (long long)parent, added, moved, dw, states, b_added, b_removed);
 }
 
+/** Incremental mode and the last model's change, from LEARNER_STATUS. */
+void print_incremental(const memtirl::learner_status_t &s)
+{
+    if (s.incremental)
+        std::printf("  incremental: on, every %d new demonstrations%s%s; %d new since the last model, "
+                    "%lld updates\n", s.incremental_every, s.incremental_seconds > 0 ? " or " : "",
+                    s.incremental_seconds > 0 ? (std::to_string(s.incremental_seconds) + " s").c_str() : "",
+                    s.demos_since_model, (long long)s.incremental_updates);
+    else
+        std::printf("  incremental: off; %d demonstrations new since the last model\n", s.demos_since_model);
+    if (s.last_model_id > 0)
+        print_lineage("  last model: ", s.last_update, s.parent_model_id, s.demos_added, s.demos_moved,
+                      s.max_weight_change, s.policy_states_changed, s.behaviours_added, s.behaviours_removed);
+}
+
+/** --incremental on|off into learn_request_t.INCREMENTAL_*; false (with a message) otherwise. */
+bool parse_incremental(const char *option, const char *v, int *out)
+{
+    if (!std::strcmp(v, "on")) *out = memtirl::learn_request_t::INCREMENTAL_ON;
+    else if (!std::strcmp(v, "off")) *out = memtirl::learn_request_t::INCREMENTAL_OFF;
+    else {
+        std::fprintf(stderr, "memtirl: %s: '%s' is neither on nor off\n", option, v);
+        return false;
+    }
+    return true;
+}
+
 const char *model_status_name(int s)
 {
     switch (s) {
@@ -435,12 +462,7 @@ int cmd_learn(int argc, char **argv)
             if (!ok)
                 std::fprintf(stderr, "memtirl: %s: '%s' is not single, conveyor-empty-list, conveyor or uniform\n", n, v);
             break;
-        case kIncr:
-            ok = !std::strcmp(v, "on") || !std::strcmp(v, "off");
-            incremental = !std::strcmp(v, "on") ? memtirl::learn_request_t::INCREMENTAL_ON
-                                                : memtirl::learn_request_t::INCREMENTAL_OFF;
-            if (!ok) std::fprintf(stderr, "memtirl: %s: '%s' is neither on nor off\n", n, v);
-            break;
+        case kIncr: ok = parse_incremental(n, v, &incremental); break;
         case kEvery: ok = !mt_opt_int(kProg, n, v, 0, 20000, &every); break;
         case kEverySeconds: ok = !mt_opt_int(kProg, n, v, 0, 86400, &every_s); break;
         case 'h': usage(stdout); return kOk;
@@ -664,16 +686,7 @@ int cmd_status(int argc, char **argv)
                     (long long)s.refused_sender_full, (long long)s.refused_rate,
                     (long long)s.models_not_stored, s.senders_tracked);
         print_bus("", s.auth_accepted, s.auth_unsigned, s.auth_bad_mac, s.auth_replayed, s.auth_unknown_version, s.local_only_dropped);
-        if (s.incremental)
-            std::printf("  incremental: on, every %d new demonstrations%s%s; %d new since the last model, "
-                        "%lld updates\n", s.incremental_every, s.incremental_seconds > 0 ? " or " : "",
-                        s.incremental_seconds > 0 ? (std::to_string(s.incremental_seconds) + " s").c_str() : "",
-                        s.demos_since_model, (long long)s.incremental_updates);
-        else
-            std::printf("  incremental: off; %d demonstrations new since the last model\n", s.demos_since_model);
-        if (s.last_model_id > 0)
-            print_lineage("  last model: ", s.last_update, s.parent_model_id, s.demos_added, s.demos_moved,
-                          s.max_weight_change, s.policy_states_changed, s.behaviours_added, s.behaviours_removed);
+        print_incremental(s);
         if (!s.last_error.empty()) std::printf("  last error: %s\n", s.last_error.c_str());
     } else {
         std::printf("LEARNER_STATUS: not heard in %.1f s\n", window);
