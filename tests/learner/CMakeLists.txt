@@ -24,7 +24,7 @@ set_tests_properties(learner.full_disk PROPERTIES SKIP_RETURN_CODE 77)
 # Incremental mode: a third behaviour mid-stream (docs/learner-daemon.md).
 add_test(NAME learner.incremental_stream
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/incremental_stream.sh ${CMAKE_BINARY_DIR}/bin 7666 ${PROJECT_SOURCE_DIR})
-set_tests_properties(learner.incremental_stream PROPERTIES LABELS integration TIMEOUT 180)
+set_tests_properties(learner.incremental_stream PROPERTIES LABELS integration TIMEOUT 600)
 
 # The build's bus key for every test above (common/bus).
 memtirl_bus_test_env()

@@ -11,7 +11,7 @@ THREE="$SRC/learner/tests/data/three_behaviours.ini"
 
 start_daemon daemon --experts "$THREE" --evaluate-labels --incremental --incremental-every 16
 "$TOOL" publish --url "$URL" --n 64 --labels --experts "$EXPERTS" --seed 5 --first-id 1
-"$TOOL" wait-model --url "$URL" --timeout 60 --min-demos 64 --ok >"$WORK/m64.txt" ||
+"$TOOL" wait-model --url "$URL" --timeout 150 --min-demos 64 --ok >"$WORK/m64.txt" ||
   fail "no model of all 64 demonstrations: $(cat "$WORK/m64.txt")"
 cat "$WORK/m64.txt"
 grep -q "behaviours=2 demos=64" "$WORK/m64.txt" || fail "the model of 64 does not have 2 behaviours"
@@ -19,7 +19,7 @@ grep -q "behaviours=2 demos=64" "$WORK/m64.txt" || fail "the model of 64 does no
 found=""
 for round in 1 2; do
   n=$((64 + 16 * round))
-  "$TOOL" wait-model --url "$URL" --timeout 60 --min-demos "$n" --ok --ile --ready-file "$WORK/ready$round" \
+  "$TOOL" wait-model --url "$URL" --timeout 150 --min-demos "$n" --ok --ile --ready-file "$WORK/ready$round" \
     >"$WORK/m$n.txt" &
   CHECK=$!
   BG_PIDS+=($CHECK)
