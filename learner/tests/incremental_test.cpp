@@ -64,8 +64,8 @@ double polished_score(const TabularMdp &m, const std::vector<Trajectory> &demos,
 {
     MemtirlOptions tight;
     tight.gradient_tolerance = 1e-9;
-    tight.theta_iterations = 300;
-    tight.max_outer_iterations = 60;
+    tight.theta_iterations = 100;
+    tight.max_outer_iterations = 20;
     detail::MemtirlSession session;
     if (!session.prepare(m, demos, tight))
         return std::nan("");
