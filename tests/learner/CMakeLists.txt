@@ -11,7 +11,7 @@ target_link_libraries(learner_test_tool PRIVATE memtirl_learner memtirl_domain m
 
 set(_learner_it_port 7651)
 foreach(t learn_two_behaviours kill9_restart malformed_messages status_during_learning
-          store_corruption full_disk kill9_loop sender_flood hostile_bus)
+          store_corruption full_disk kill9_loop sender_flood hostile_bus file_mdp)
   add_test(NAME learner.${t}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${_learner_it_port}
                         ${PROJECT_SOURCE_DIR})

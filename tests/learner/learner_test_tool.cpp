@@ -2,6 +2,7 @@
 // wire for memtirl-learner. Each subcommand is one self-checking step:
 //
 //   publish      sample demonstrations from the expert behaviours and publish them
+//   publish-file publish the demonstrations of a memtirl-trajectories file (any MDP)
 //   garbage      interleave malformed messages with valid ones; check the counters
 //   wait-status  wait for a LEARNER_STATUS that satisfies conditions
 //   wait-model   wait for a LEARNED_MODEL and check it
@@ -38,6 +39,7 @@
 #include "memtirl/learned_model_t.hpp"
 #include "memtirl/learner/model_file.hpp"
 #include "memtirl/learner/tabular_mdp.hpp"
+#include "memtirl/learner/trajectory.hpp"
 #include "memtirl/learner_status_t.hpp"
 #include "memtirl/onion_mdp.h"
 #include "memtirl/trajectory.h"
@@ -221,6 +223,49 @@ int cmd_publish(const Args &a)
     return 0;
 }
 
+// --demos FILE (memtirl-trajectories) --mdp-states S [--labels] [--first-id I]:
+// publishes each trajectory unchecked (the daemon is the one to check it),
+// with its file label as DEMONSTRATION_LABEL when --labels is given.
+int cmd_publish_file(const Args &a)
+{
+    lcm::LCM lcm(url_of(a));
+    if (!lcm.good()) return 2;
+    auto demos = ml::load_trajectories(a.str("demos"));
+    if (!demos) {
+        std::fprintf(stderr, "publish-file: %s\n", demos.error().c_str());
+        return 2;
+    }
+    const int64_t first = int64_t(a.num("first-id", 1));
+    const int32_t mdp_states = int32_t(a.num("mdp-states", OM_NUM_STATES));
+    int64_t id = first;
+    for (const ml::Trajectory &t : *demos) {
+        memtirl::demonstration_t m;
+        m.utime = wall_utime();
+        m.seq = id;
+        m.demo_id = id;
+        m.mdp_num_states = mdp_states;
+        m.num_actions = int32_t(t.actions.size());
+        m.num_states = int32_t(t.states.size());
+        m.actions.assign(t.actions.begin(), t.actions.end());
+        m.states.assign(t.states.begin(), t.states.end());
+        m.sender_id = 1;
+        if (a.has("labels") && t.label >= 0) {
+            memtirl::demonstration_label_t l;
+            l.utime = m.utime;
+            l.seq = id;
+            l.demo_id = id;
+            l.behaviour = t.label;
+            l.behaviour_name = "";
+            memtirl::bus_publish(g_auth(), lcm, "DEMONSTRATION_LABEL", l);
+        }
+        memtirl::bus_publish(g_auth(), lcm, "DEMONSTRATION", m);
+        ++id;
+    }
+    std::printf("published %zu demonstrations (ids %lld..%lld)\n", demos->size(), (long long)first,
+                (long long)(id - 1));
+    return 0;
+}
+
 struct StatusWatch {
     std::optional<memtirl::learner_status_t> last;
     std::vector<std::pair<double, memtirl::learner_status_t>> all; // (time, status), bounded by caller
@@ -296,7 +341,8 @@ int cmd_wait_status(const Args &a)
             {"min-refused-full", s.refused_full}, {"min-refused-sender", s.refused_sender_full},
             {"min-refused-rate", s.refused_rate}, {"min-not-stored", s.models_not_stored},
             {"min-last-model", s.last_model_id}, {"min-held", s.demonstrations_held},
-            {"min-accepted", s.demonstrations_accepted}};
+            {"min-accepted", s.demonstrations_accepted}, {"min-rejected-range", s.rejected_range},
+            {"min-rejected-inadmissible", s.rejected_inadmissible}};
         for (const auto &mn : mins)
             if (a.has(mn.first) && mn.second < int64_t(a.num(mn.first, 0))) ok = false;
         if (ok) {
@@ -360,7 +406,7 @@ int cmd_wait_model(const Args &a)
     for (const auto &b : m.behaviours) {
         assigned += b.num_assigned;
         mix += b.mixture_weight;
-        if (b.num_states != OM_NUM_STATES) ok = false;
+        if (b.num_states != int(a.num("states", OM_NUM_STATES))) ok = false;
     }
     if (m.status == memtirl::learned_model_t::STATUS_OK &&
         (assigned != m.num_demos || std::fabs(mix - 1.0) > 1e-6 || m.num_behaviours < 1))
@@ -712,13 +758,14 @@ int cmd_ingest(const Args &a)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: learner_test_tool publish|garbage|wait-status|wait-model|"
+        std::fprintf(stderr, "usage: learner_test_tool publish|publish-file|garbage|wait-status|wait-model|"
                              "status-rate|watch-status|ingest|send-raw|watch-models|check-models [--key value ...]\n");
         return 2;
     }
     const std::string cmd = argv[1];
     Args a = parse(argc - 2, argv + 2);
     if (cmd == "publish") return cmd_publish(a);
+    if (cmd == "publish-file") return cmd_publish_file(a);
     if (cmd == "garbage") return cmd_garbage(a);
     if (cmd == "wait-status") return cmd_wait_status(a);
     if (cmd == "wait-model") return cmd_wait_model(a);

@@ -8,6 +8,8 @@
 #include <mutex>
 #include <thread>
 
+#include <time.h>
+
 #include "memtirl/learner/metrics.hpp"
 #include "memtirl/learner/solvers.hpp"
 
@@ -51,6 +53,15 @@ std::vector<Behaviour> truth_for_seed(const Config &cfg, int num_features, int s
 }
 
 namespace {
+
+// Each run learns on one pool thread, so this thread's CPU time is the run's
+// cost whatever else the machine is doing (the BLAS is the single-threaded
+// reference one).
+double thread_cpu_seconds() {
+    timespec ts{};
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 struct SeedTruth {
     std::vector<Eigen::VectorXd> theta;
@@ -131,7 +142,9 @@ Run one_run(const TabularMdp &mdp, const Config &cfg, const SeedTruth &truth_set
         t.label = -1;
     }
     auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = thread_cpu_seconds();
     Expected<MultiTaskResult> res = m->learn(mdp, unlabeled, mo, {});
+    r.cpu_seconds = thread_cpu_seconds() - cpu0;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!res) {
         r.error = res.error();

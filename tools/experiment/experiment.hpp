@@ -58,6 +58,7 @@ struct Run {
     int behaviours = 0;                                   ///< true behaviours present in the demonstrations
     double ari = 0, nmi = 0, fscore = 0;
     double seconds = 0;
+    double cpu_seconds = 0; ///< CPU time of the learning thread (the wall clock is shared under load)
     int iterations = 0;
     double objective = 0;
 };

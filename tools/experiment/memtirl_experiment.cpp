@@ -431,7 +431,8 @@ int main(int argc, char **argv)
     }
     std::fprintf(f, "method,n_demos,seed,ile,ile_pct,clusters,ari,seconds\n");
     std::fprintf(g, "method,n_demos,seed,ile,ile_pct,ile_all,ile_all_pct,ile_start,ile_states,clusters,ari,seconds,"
-                    "iterations,objective,evd,matched_ile,matched_ile_pct,matched_evd,nmi,fscore,behaviours,error\n");
+                    "iterations,objective,evd,matched_ile,matched_ile_pct,matched_evd,nmi,fscore,behaviours,cpu_seconds,"
+                    "error\n");
     for (const Run &r : runs) {
         if (!r.ok) {
             ++failures;
@@ -441,16 +442,16 @@ int main(int argc, char **argv)
             std::string err = r.error;
             std::replace(err.begin(), err.end(), ',', ';');
             std::replace(err.begin(), err.end(), '"', '\'');
-            std::fprintf(g, "%s,%d,%d,nan,nan,nan,nan,nan,0,0,nan,%.6f,0,nan,nan,nan,nan,nan,nan,nan,0,\"%s\"\n",
-                         r.method.c_str(), r.n, r.seed, r.seconds, err.c_str());
+            std::fprintf(g, "%s,%d,%d,nan,nan,nan,nan,nan,0,0,nan,%.6f,0,nan,nan,nan,nan,nan,nan,nan,0,%.6f,\"%s\"\n",
+                         r.method.c_str(), r.n, r.seed, r.seconds, r.cpu_seconds, err.c_str());
             continue;
         }
         std::fprintf(f, "%s,%d,%d,%.10g,%.10g,%d,%.10g,%.6f\n", r.method.c_str(), r.n, r.seed, r.ile, r.ile_pct,
                      r.clusters, r.ari, r.seconds);
-        std::fprintf(g, "%s,%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%.10g,%.6f,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,\n",
+        std::fprintf(g, "%s,%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%.10g,%.6f,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.6f,\n",
                      r.method.c_str(), r.n, r.seed, r.ile, r.ile_pct, r.ile_all, r.ile_all_pct, r.ile_start,
                      r.ile_states, r.clusters, r.ari, r.seconds, r.iterations, r.objective, r.evd, r.matched_ile,
-                     r.matched_ile_pct, r.matched_evd, r.nmi, r.fscore, r.behaviours);
+                     r.matched_ile_pct, r.matched_evd, r.nmi, r.fscore, r.behaviours, r.cpu_seconds);
     }
     bool write_ok = std::fclose(f) == 0;
     write_ok = std::fclose(g) == 0 && write_ok;

@@ -1,6 +1,7 @@
 #include "memtirl/daemon/daemon.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <atomic>
 #include <chrono>
 #include <cerrno>
@@ -34,6 +35,7 @@
 #include "memtirl/learner/metrics.hpp"
 #include "memtirl/learner/model_file.hpp"
 #include "memtirl/learner/tabular_mdp.hpp"
+#include "memtirl/learned_behaviour_t.hpp"
 #include "memtirl/learner_status_t.hpp"
 #include "memtirl/onion_mdp.h"
 #include "memtirl/proc.h"
@@ -127,6 +129,10 @@ public:
 private:
     // --- setup ---
     int init();
+    int build_mdp();
+    /** The MDP demonstrations are checked against: null for the onion MDP
+     *  (validate.cpp then uses the domain library's own check). */
+    const ml::TabularMdp *demo_mdp() const { return cfg_.mdp_path.empty() ? nullptr : &mdp_; }
     void close_pipes();
 
     // --- LCM handlers (main thread) ---
@@ -223,19 +229,60 @@ private:
     std::atomic<bool> cancel_{false};
 };
 
-int Daemon::init()
+// The onion MDP, or the problem file of --mdp (its discount and start; its
+// horizon unless --steps is given). A file MDP must fit the messages the
+// daemon exchanges: int8 actions and int16 states in demonstration_t, the
+// state and feature bounds of learned_behaviour_t.
+int Daemon::build_mdp()
 {
-    const int start = cfg_.start_mode < 0 ? OM_START_DEFAULT : cfg_.start_mode;
-    auto mdp = ml::onion_mdp(start, 0.99, cfg_.steps);
+    if (cfg_.mdp_path.empty()) {
+        const int start = cfg_.start_mode < 0 ? OM_START_DEFAULT : cfg_.start_mode;
+        auto mdp = ml::onion_mdp(start, 0.99, cfg_.steps);
+        if (!mdp) {
+            std::fprintf(stderr, "memtirl-learner: cannot build the MDP: %s\n", mdp.error().c_str());
+            return kExitSoftware;
+        }
+        mdp_ = std::move(*mdp);
+        return kExitOk;
+    }
+    if (mt_input_readable("memtirl-learner", "--mdp", cfg_.mdp_path.c_str()) != MT_EXIT_OK)
+        return kExitNoInput;
+    auto mdp = ml::load_mdp(cfg_.mdp_path);
     if (!mdp) {
-        std::fprintf(stderr, "memtirl-learner: cannot build the MDP: %s\n", mdp.error().c_str());
-        return kExitSoftware;
+        std::fprintf(stderr, "memtirl-learner: --mdp %s: %s\n", cfg_.mdp_path.c_str(), mdp.error().c_str());
+        return kExitData;
+    }
+    if (cfg_.steps_given) mdp->horizon = cfg_.steps;
+    if (mdp->discount >= 1.0 && mdp->horizon < 1) {
+        std::fprintf(stderr, "memtirl-learner: --mdp %s: discount 1 needs a horizon (give --steps)\n",
+                     cfg_.mdp_path.c_str());
+        return kExitData;
+    }
+    const long max_states = std::min<long>(memtirl::learned_behaviour_t::MAX_STATES, INT16_MAX + 1L);
+    if (mdp->num_states > max_states || mdp->num_actions > INT8_MAX ||
+        mdp->num_features > memtirl::learned_behaviour_t::MAX_FEATURES) {
+        std::fprintf(stderr,
+                     "memtirl-learner: --mdp %s: %d states, %d actions, %d features; the daemon's messages "
+                     "hold at most %ld states, %d actions and %d features (use memtirl learn-files)\n",
+                     cfg_.mdp_path.c_str(), mdp->num_states, mdp->num_actions, mdp->num_features, max_states,
+                     int(INT8_MAX), int(memtirl::learned_behaviour_t::MAX_FEATURES));
+        return kExitConfig;
     }
     mdp_ = std::move(*mdp);
+    std::fprintf(stderr, "memtirl-learner: MDP from %s: %d states, %d actions, %d features, discount %g, "
+                         "horizon %d\n",
+                 cfg_.mdp_path.c_str(), mdp_.num_states, mdp_.num_actions, mdp_.num_features, mdp_.discount,
+                 mdp_.horizon);
+    return kExitOk;
+}
+
+int Daemon::init()
+{
+    if (int rc = build_mdp(); rc != kExitOk) return rc;
     if (!cfg_.experts_path.empty()) {
         if (mt_input_readable("memtirl-learner", "--experts", cfg_.experts_path.c_str()) != MT_EXIT_OK)
             return kExitNoInput;
-        auto ex = ml::load_behaviours(cfg_.experts_path);
+        auto ex = ml::load_behaviours(cfg_.experts_path, mdp_.num_features);
         if (!ex) {
             std::fprintf(stderr, "memtirl-learner: --experts: %s\n", ex.error().c_str());
             return kExitConfig;
@@ -245,6 +292,7 @@ int Daemon::init()
 
     DemoStore::OpenReport rep;
     StoreLimits limits;
+    limits.mdp = demo_mdp();
     limits.max_demos = cfg_.max_demos;
     limits.max_store_bytes = cfg_.max_store_bytes;
     limits.max_per_sender = cfg_.max_demos_per_sender < 0 ? cfg_.max_demos / 2
@@ -470,7 +518,7 @@ void Daemon::on_demonstration(const lcm::ReceiveBuffer *rbuf, const std::string 
     const size_t len = rbuf->data_size;
     Demo demo;
     std::string why;
-    Reject r = parse_demonstration(data, len, &demo, &why);
+    Reject r = parse_demonstration(data, len, &demo, &why, nullptr, demo_mdp());
     if (r != Reject::kNone) {
         reject(r, why);
         return;

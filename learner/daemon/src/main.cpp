@@ -44,10 +44,18 @@ void usage(FILE *out)
 "                      to compute the ILE of a model\n"
 "  --evaluate-labels   subscribe DEMONSTRATION_LABEL and use the labels only for\n"
 "                      the ILE (needs --experts); never given to the learner\n"
-"  --start MODE        start distribution of the learner's MDP (the states the\n"
-"                      ILE covers): single, conveyor-empty-list, conveyor,\n"
-"                      uniform (default %s)\n"
-"  --steps T           horizon of the learner's MDP, 1..%d (default 50)\n"
+"  --mdp FILE          learn on this problem (memtirl-mdp JSON, docs/mdp.md;\n"
+"                      e.g. from memtirl-problem) instead of the onion MDP: its\n"
+"                      discount, horizon and start are used, demonstrations are\n"
+"                      checked against it (states, admissible actions, possible\n"
+"                      transitions) and --experts needs one weight per feature;\n"
+"                      at most 4096 states, 127 actions, 64 features (the\n"
+"                      message bounds). Give each problem its own --store\n"
+"  --start MODE        onion MDP only: start distribution of the learner's MDP\n"
+"                      (the states the ILE covers): single, conveyor-empty-list,\n"
+"                      conveyor, uniform (default %s)\n"
+"  --steps T           horizon of the learner's MDP, 1..%d (default 50; with\n"
+"                      --mdp it replaces the file's horizon)\n"
 "  --max-demos N       demonstrations held at most, 1..%d (default the maximum)\n"
 "  --max-store-bytes B demonstrations are refused once DIR/store.log would grow\n"
 "                      beyond B bytes (default 268435456; 0 = no limit; models\n"
@@ -81,14 +89,16 @@ MEMTIRL_BUS_OPTIONS_HELP
 "  0   stopped by SIGINT or SIGTERM (pending writes finished)\n"
 "  64  bad command line (unknown option, malformed or out-of-range value;\n"
 "      also a ttl above 0 without --multi-host)\n"
-"  65  the store file is not a store and cannot be repaired\n"
-"  66  the --experts file cannot be read\n"
+"  65  the store file is not a store and cannot be repaired; the --mdp file is\n"
+"      malformed (the message names the position)\n"
+"  66  the --experts or --mdp file cannot be read\n"
 "  69  LCM could not be created or its UDP port bound\n"
 "  70  the learner's MDP could not be built\n"
 "  71  a pipe or the signal handlers could not be set up\n"
 "  74  the store cannot be created, read or written\n"
-"  78  the --experts file is invalid; no bus key given, or the key file was\n"
-"      refused (not 0600, not ours, malformed; docs/security.md)\n"
+"  78  the --experts file is invalid (also: wrong weight count for --mdp); the\n"
+"      --mdp problem exceeds the message bounds; no bus key given, or the key\n"
+"      file was refused (not 0600, not ours, malformed; docs/security.md)\n"
 MT_EXIT_SEE_README "\n",
                  om_start_mode_name(OM_START_DEFAULT), int(memtirl::demonstration_t::MAX_STEPS),
                  int(memtirl::learned_model_t::MAX_DEMOS));
@@ -103,7 +113,7 @@ int main(int argc, char **argv)
     DaemonConfig cfg;
     enum { kUrl = 256, kRecv, kStore, kHz, kProg, kExperts, kLabels, kStart, kSteps, kMaxDemos,
            kMaxQueue, kRepub, kVerbose, kLcmQueue, kMaxStoreBytes, kPerSender, kSenderRate,
-           kSenderBurst, kMaxSenders, kKey, kNoAuth, kMulti };
+           kSenderBurst, kMaxSenders, kKey, kNoAuth, kMulti, kMdp };
     static const struct option opts[] = {
         {"lcm-url", required_argument, nullptr, kUrl},
         {"recv-buf", required_argument, nullptr, kRecv},
@@ -112,6 +122,7 @@ int main(int argc, char **argv)
         {"progress-hz", required_argument, nullptr, kProg},
         {"experts", required_argument, nullptr, kExperts},
         {"evaluate-labels", no_argument, nullptr, kLabels},
+        {"mdp", required_argument, nullptr, kMdp},
         {"start", required_argument, nullptr, kStart},
         {"steps", required_argument, nullptr, kSteps},
         {"max-demos", required_argument, nullptr, kMaxDemos},
@@ -147,7 +158,8 @@ int main(int argc, char **argv)
         case kExperts: cfg.experts_path = v; break;
         case kLabels: cfg.evaluate_labels = true; break;
         case kStart: cfg.start_mode = om_start_mode_from_name(v); ok = cfg.start_mode >= 0; break;
-        case kSteps: ok = !mt_opt_int(kProgName, n, v, 1, memtirl::demonstration_t::MAX_STEPS, &cfg.steps); break;
+        case kMdp: cfg.mdp_path = v; ok = !cfg.mdp_path.empty(); break;
+        case kSteps: ok = !mt_opt_int(kProgName, n, v, 1, memtirl::demonstration_t::MAX_STEPS, &cfg.steps); cfg.steps_given = true; break;
         case kMaxDemos: ok = !mt_opt_int(kProgName, n, v, 1, memtirl::learned_model_t::MAX_DEMOS, &i); cfg.max_demos = size_t(i); break;
         case kMaxQueue: ok = !mt_opt_int(kProgName, n, v, 1, 1024, &i); cfg.max_queue = size_t(i); break;
         case kRepub: ok = !mt_opt_double(kProgName, n, v, 0, 86400, 0, &cfg.republish_s); break;
@@ -170,12 +182,18 @@ int main(int argc, char **argv)
                 std::fprintf(stderr, "memtirl-learner: %s: '%s' is not single, conveyor-empty-list, conveyor or uniform\n", n, v);
             else if (c == kStore)
                 std::fprintf(stderr, "memtirl-learner: %s: the directory name is empty\n", n);
+            else if (c == kMdp)
+                std::fprintf(stderr, "memtirl-learner: %s: the file name is empty\n", n);
             return memtirl::daemon::kExitUsage;
         }
     }
     if (optind < argc) {
         std::fprintf(stderr, "memtirl-learner: unexpected argument '%s'\n", argv[optind]);
         usage(stderr);
+        return memtirl::daemon::kExitUsage;
+    }
+    if (!cfg.mdp_path.empty() && cfg.start_mode >= 0) {
+        std::fprintf(stderr, "memtirl-learner: --start is for the onion MDP; an --mdp file has its own start\n");
         return memtirl::daemon::kExitUsage;
     }
     if (cfg.evaluate_labels && cfg.experts_path.empty()) {

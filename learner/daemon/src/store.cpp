@@ -770,7 +770,7 @@ Status DemoStore::open(const std::string &dir, const StoreLimits &limits, OpenRe
         const Span whole{off, kRecordHeaderBytes + uint64_t(len)};
         if (type == kRecordDemonstration) {
             Demo d;
-            if (parse_demonstration(p, len, &d, nullptr) != Reject::kNone) return false;
+            if (parse_demonstration(p, len, &d, nullptr, nullptr, limits_.mdp) != Reject::kNone) return false;
             if (ids_.count(d.id)) {
                 ++rep.duplicates;
                 return true;

@@ -6,6 +6,7 @@
 #include "memtirl/demonstration_t.hpp"
 #include "memtirl/learn_request_t.hpp"
 #include "memtirl/learned_model_t.hpp"
+#include "memtirl/learner/tabular_mdp.hpp"
 #include "memtirl/onion_mdp.h"
 #include "memtirl/trajectory.h"
 
@@ -64,6 +65,18 @@ bool wire_ok(memtirl_wire_check_fn check, const uint8_t *data, size_t len, std::
     return w == MEMTIRL_WIRE_OK;
 }
 
+// om_trajectory_check's contract for any MDP: 0 if every step is admissible
+// and possible, else the 1-based index of the first bad step.
+int mdp_trajectory_check(const learner::TabularMdp &mdp, const int32_t *states, const int32_t *actions,
+                         int32_t num_actions)
+{
+    for (int32_t t = 0; t < num_actions; ++t) {
+        const int r = mdp.row_of(states[t], actions[t]);
+        if (r < 0 || !(mdp.P.coeff(r, states[t + 1]) > 0.0)) return t + 1;
+    }
+    return 0;
+}
+
 } // namespace
 
 Reject reject_of_wire(memtirl_wire_reason_t r)
@@ -91,7 +104,7 @@ size_t max_demonstration_bytes()
 }
 
 Reject parse_demonstration(const uint8_t *data, size_t len, Demo *out, std::string *why,
-                           memtirl_wire_reason_t *wire)
+                           memtirl_wire_reason_t *wire, const learner::TabularMdp *mdp)
 {
     Reject r;
     if (!wire_ok(memtirl_wire_check_demonstration_t, data, len, why, wire, &r)) return r;
@@ -111,9 +124,11 @@ Reject parse_demonstration(const uint8_t *data, size_t len, Demo *out, std::stri
             long(num_states), long(num_actions) + 1);
         return Reject::kLength;
     }
-    if (mdp_states != OM_NUM_STATES) {
+    const int32_t S = mdp ? mdp->num_states : OM_NUM_STATES;
+    const int32_t A = mdp ? mdp->num_actions : OM_NUM_ACTIONS;
+    if (mdp_states != S) {
         say(why, "demo %ld: mdp_num_states %ld, this MDP has %ld", long(demo_id),
-            long(mdp_states), long(OM_NUM_STATES));
+            long(mdp_states), long(S));
         return Reject::kRange;
     }
     Demo d;
@@ -126,7 +141,7 @@ Reject parse_demonstration(const uint8_t *data, size_t len, Demo *out, std::stri
     for (int32_t i = 0; i < num_actions; ++i) {
         d.actions[size_t(i)] = static_cast<int8_t>(data[kDemoFixedHead + size_t(i)]);
         actions32[i] = d.actions[size_t(i)];
-        if (actions32[i] < 0 || actions32[i] >= OM_NUM_ACTIONS) {
+        if (actions32[i] < 0 || actions32[i] >= A) {
             say(why, "demo %ld: action %ld at step %ld out of range", long(demo_id),
                 long(actions32[i]), long(i));
             return Reject::kRange;
@@ -135,13 +150,14 @@ Reject parse_demonstration(const uint8_t *data, size_t len, Demo *out, std::stri
     for (int32_t i = 0; i < num_states; ++i) {
         d.states[size_t(i)] = be16(data + after_actions + 4 + 2 * size_t(i));
         states32[i] = d.states[size_t(i)];
-        if (states32[i] < 0 || states32[i] >= OM_NUM_STATES) {
+        if (states32[i] < 0 || states32[i] >= S) {
             say(why, "demo %ld: state %ld at index %ld out of range", long(demo_id),
                 long(states32[i]), long(i));
             return Reject::kRange;
         }
     }
-    const int bad = om_trajectory_check(states32, actions32, num_actions);
+    const int bad = mdp ? mdp_trajectory_check(*mdp, states32, actions32, num_actions)
+                        : om_trajectory_check(states32, actions32, num_actions);
     if (bad != 0) {
         // Indices were range-checked above, so a failure is admissibility or dynamics.
         const long step = bad < 0 ? -bad : bad;

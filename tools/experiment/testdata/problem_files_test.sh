@@ -21,7 +21,7 @@ MDP=$DATA/chain.json EXPERTS=$DATA/chain_experts.ini DEMOS=$DATA/chain_demos.jso
 "$EXP" --mdp "$MDP" --experts "$EXPERTS" --expert 0=eps:0.1,go-right=boltzmann:5 --methods memtirl,maxent \
     --n 4,8 --seeds 2 --out "$d/a" --no-plot >/dev/null 2>&1 || fail "experiment --mdp"
 head -1 "$d/a/ile.csv" | grep -qx 'method,n_demos,seed,ile,ile_pct,clusters,ari,seconds' || fail "ile.csv header"
-head -1 "$d/a/ile_detail.csv" | grep -q ',evd,matched_ile,matched_ile_pct,matched_evd,nmi,fscore,behaviours,error$' \
+head -1 "$d/a/ile_detail.csv" | grep -q ',evd,matched_ile,matched_ile_pct,matched_evd,nmi,fscore,behaviours,cpu_seconds,error$' \
     || fail "ile_detail.csv header"
 [ "$(wc -l < "$d/a/ile.csv")" -eq 9 ] || fail "ile.csv rows"
 grep -q 'nan' "$d/a/ile.csv" && fail "a run failed"

@@ -29,8 +29,10 @@ struct DaemonConfig {
     double progress_hz = 5.0;     ///< extra LEARNER_STATUS while learning, at most this often
     std::string experts_path;     ///< true expert weights for the ILE (domain/behaviours.h format)
     bool evaluate_labels = false; ///< subscribe DEMONSTRATION_LABEL, for the ILE only
-    int start_mode = -1;          ///< om_start_mode of the MDP (ILE states); -1 = OM_START_DEFAULT
+    std::string mdp_path;         ///< empty: the onion MDP; else a memtirl-mdp JSON file (docs/mdp.md)
+    int start_mode = -1;          ///< om_start_mode of the onion MDP (ILE states); -1 = OM_START_DEFAULT
     int steps = 50;               ///< horizon of the learner's MDP
+    bool steps_given = false;     ///< --steps given: replaces the horizon of an --mdp file
     size_t max_demos = 20000;     ///< demonstrations held at most (learned_model_t.MAX_DEMOS)
     uint64_t max_store_bytes = 256ull << 20; ///< demonstrations refused once DIR/store.log would exceed this; 0 = no limit
     long max_demos_per_sender = -1; ///< demonstrations held per sender at most; -1 = max_demos / 2, 0 = no share
@@ -53,12 +55,13 @@ enum ExitCode {
     kExitOk = MT_EXIT_OK,              ///< SIGINT/SIGTERM, clean shutdown
     kExitUsage = MT_EXIT_USAGE,        ///< bad command line
     kExitStore = MT_EXIT_DATAERR,      ///< the store file is not a store and cannot be repaired
-    kExitNoInput = MT_EXIT_NOINPUT,    ///< the --experts file cannot be read
+    kExitData = MT_EXIT_DATAERR,       ///< the --mdp file is malformed
+    kExitNoInput = MT_EXIT_NOINPUT,    ///< the --experts or --mdp file cannot be read
     kExitStoreIo = MT_EXIT_IOERR,      ///< the store cannot be created, read or written
     kExitLcm = MT_EXIT_UNAVAILABLE,    ///< LCM could not be created or its UDP port bound
     kExitSoftware = MT_EXIT_SOFTWARE,  ///< the learner's MDP could not be built
     kExitSystem = MT_EXIT_OSERR,       ///< a pipe or the signal handlers could not be set up
-    kExitConfig = MT_EXIT_CONFIG,      ///< the --experts file is invalid
+    kExitConfig = MT_EXIT_CONFIG,      ///< the --experts file is invalid, or the --mdp problem exceeds the messages' bounds
 };
 
 /** Runs the daemon until SIGINT/SIGTERM (installed here). Returns an ExitCode. */

@@ -24,6 +24,10 @@
 
 #include "memtirl/learner/status.hpp"
 
+namespace memtirl::learner {
+struct TabularMdp;
+}
+
 namespace memtirl::daemon {
 
 using memtirl::learner::Expected;
@@ -196,6 +200,9 @@ enum class StageResult {
 
 /** Limits of a DemoStore (docs/learner-daemon.md, "Quota"). */
 struct StoreLimits {
+    /** The MDP stored demonstrations are checked against on reopening (null:
+     *  the onion MDP); memtirl-learner --mdp. */
+    const learner::TabularMdp *mdp = nullptr;
     size_t max_demos = 20000;
     uint64_t max_store_bytes = 256ull << 20; ///< demonstrations are refused beyond this file size; 0 = none
     size_t max_per_sender = 0;               ///< demonstrations held per sender at most; 0 = no share

@@ -50,14 +50,17 @@ memtirl_wire_reason_t wire_check(memtirl_wire_check_fn check, const uint8_t *dat
 size_t max_demonstration_bytes();
 
 /**
- * Parses and checks one encoded demonstration_t against the onion MDP
- * (domain's om_trajectory_check). On success fills @p out and returns
- * kNone; otherwise returns the reason and writes a one-line explanation
- * into @p why (if not null). A wire-check failure is also reported in
- * @p wire (if not null; MEMTIRL_WIRE_OK otherwise).
+ * Parses and checks one encoded demonstration_t against the learner's MDP:
+ * the onion MDP (domain's om_trajectory_check) when @p mdp is null, else
+ * @p mdp (memtirl-learner --mdp): state count, index ranges, admissible
+ * actions and transitions of non-zero probability. On success fills @p out
+ * and returns kNone; otherwise returns the reason and writes a one-line
+ * explanation into @p why (if not null). A wire-check failure is also
+ * reported in @p wire (if not null; MEMTIRL_WIRE_OK otherwise).
  */
 Reject parse_demonstration(const uint8_t *data, size_t len, Demo *out, std::string *why,
-                           memtirl_wire_reason_t *wire = nullptr);
+                           memtirl_wire_reason_t *wire = nullptr,
+                           const learner::TabularMdp *mdp = nullptr);
 
 /** Longest method name accepted (learn_request_t.MAX_METHOD, enforced by the wire check). */
 constexpr size_t kMaxMethodName = MEMTIRL_WIRE_MAX_STRING_learn_request_t_method;
