@@ -13,6 +13,7 @@ work=""
 doc=""
 threads=2
 quick=0
+reuse=0
 seeds=10
 seeds_given=0
 template="$here/tools/benchmarks/benchmarks.md.in"
@@ -27,6 +28,8 @@ memtirl-experiment and memtirl-bench-table; the printed commands are relative to
 options:
   --quick        small instances, 2-3 seeds, one or two sizes (about 15 CPU seconds;
                  the ctest integration test); the document goes to WORK/benchmarks.md
+  --reuse        run nothing: refill the template from the CSVs, commands and times
+                 already in WORK (after editing the template's text)
   --build DIR    build folder holding bin/ (default build)
   --work DIR     folder for problems, CSVs and tables (default build/benchmarks, or
                  build/benchmarks-quick with --quick); emptied first
@@ -45,6 +48,7 @@ USAGE
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) quick=1; shift ;;
+    --reuse) reuse=1; shift ;;
     --build|--work|--doc|--threads|--seeds)
       [ $# -ge 2 ] || { echo "benchmarks.sh: $1 needs a value" >&2; exit 64; }
       case "$1" in
@@ -76,11 +80,13 @@ done
 # start their own threads from competing with the run pool.
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
 
-rm -rf "$work"
-mkdir -p "$work/problems"
 p="$work/problems"
 t_start=$(date +%s.%N)
-: > "$work/timing.tsv"
+if [ "$reuse" = 0 ]; then
+  rm -rf "$work"
+  mkdir -p "$p"
+  : > "$work/timing.tsv"
+fi
 
 # run NAME CMD... : runs one command, logs it, appends to NAME's command list
 # and records its wall and CPU time (user + system of the process and its
@@ -101,12 +107,12 @@ run() {
   printf '%s\t%s\t%s\n' "$name" "$wall" "$(awk -v u="$user" -v s="$sys" 'BEGIN { print u + s }')" >> "$work/timing.tsv"
 }
 
-# suite NAME K "N LIST" EXPERIMENT-ARGS... : every method on one problem.
+# suite NAME K "N LIST" SEEDS EXPERIMENT-ARGS... : every method on one problem.
 # K is the number of true behaviours, given to EM-MLIRL as its known K; a
 # second EM-MLIRL run with K = 2 is added when K is not 2.
 suite() {
-  local name="$1" k="$2" sizes="$3"; shift 3
-  local common=("$@" --n "$sizes" --seeds "$seeds" --threads "$threads" --no-plot)
+  local name="$1" k="$2" sizes="$3" nseeds="$4"; shift 4
+  local common=("$@" --n "$sizes" --seeds "$nseeds" --threads "$threads" --no-plot)
   run "$name" "$bin/memtirl-experiment" "${common[@]}" --methods maxent,memtirl,emmlirl,dpmbirl \
       --param "emmlirl:clusters=$k" --out "$work/$name/main"
   local tables=("$work/$name/main/ile_detail.csv@emmlirl=emmlirl K=$k (known)")
@@ -127,28 +133,43 @@ problem() { # NAME ARGS... : one memtirl-problem call, listed with the suite tha
   run "$name" "$bin/memtirl-problem" "$@"
 }
 
+# Sizes: the full set fits 30 minutes of the 2-core machine (docs/benchmarks.md,
+# "Cost"); the highway is the expensive one (about 50 CPU s per ME-MTIRL run
+# and 90 per EM-MLIRL run at N = 6), hence its fewer seeds.
 if [ "$quick" = 1 ]; then
-  onion_n=4; eps_n=8; gw_n=6; hw_n=3; ow_n=4; ga_n=6
-  gw=(--size 4 --block 2); hw=(--cells 4 --car-size 1); ow=(--size 8); ga=(--states 30)
+  onion_n=4; eps_n=8; gw_n=6; hw_n=3; ow_n=4; ga_n=6; hw_seeds=1
+  gw=(--size 4 --block 2); hw=(--cells 3 --car-size 1 --horizon 10); ow=(--size 6); ga=(--states 20)
+  gw_k=2
 else
-  onion_n=4,16,64; eps_n=16,64; gw_n=6,24; hw_n=6; ow_n=8,32; ga_n=6,24
-  gw=(); hw=(); ow=(--size 16); ga=()
+  onion_n=4,16,64; eps_n=16,64; gw_n=6,24; hw_n=6; ow_n=8,16; ga_n=6,24; hw_seeds=$(( seeds < 3 ? seeds : 3 ))
+  gw=(); hw=(); ow=(--size 10); ga=()
+  gw_k=5
 fi
 
-suite onion-default 2 "$onion_n"
-suite onion-uniform 2 "$onion_n" --start uniform
-suite onion-eps 2 "$eps_n" --expert eps:0.2
-problem gridworld gridworld "${gw[@]}" --out "$p/gridworld"
-suite gridworld 3 "$gw_n" --mdp "$p/gridworld.mdp.json" --random-experts 3:"$([ "$quick" = 1 ] && echo 2 || echo 5)"
-problem highway highway "${hw[@]}" --out "$p/highway"
-suite highway 3 "$hw_n" --mdp "$p/highway.mdp.json" --experts "$p/highway.experts.ini"
-problem objectworld objectworld "${ow[@]}" --out "$p/objectworld"
-suite objectworld 2 "$ow_n" --mdp "$p/objectworld.mdp.json" --experts "$p/objectworld.experts.ini"
-problem garnet garnet "${ga[@]}" --out "$p/garnet"
-suite garnet 3 "$ga_n" --mdp "$p/garnet.mdp.json" --random-experts 3:3
+if [ "$reuse" = 0 ]; then
+  suite onion-default 2 "$onion_n" "$seeds"
+  suite onion-uniform 2 "$onion_n" "$seeds" --start uniform
+  suite onion-eps 2 "$eps_n" "$seeds" --expert eps:0.2
+  problem gridworld gridworld "${gw[@]}" --out "$p/gridworld"
+  suite gridworld 3 "$gw_n" "$seeds" --mdp "$p/gridworld.mdp.json" --random-experts "3:$gw_k"
+  problem objectworld objectworld "${ow[@]}" --out "$p/objectworld"
+  suite objectworld 2 "$ow_n" "$seeds" --mdp "$p/objectworld.mdp.json" --experts "$p/objectworld.experts.ini"
+  problem garnet garnet "${ga[@]}" --out "$p/garnet"
+  suite garnet 3 "$ga_n" "$seeds" --mdp "$p/garnet.mdp.json" --random-experts 3:3
+  problem highway highway "${hw[@]}" --out "$p/highway"
+  suite highway 3 "$hw_n" "$hw_seeds" --mdp "$p/highway.mdp.json" --experts "$p/highway.experts.ini"
+  t_end=$(date +%s.%N)
+  awk -v a="$t_start" -v b="$t_end" 'BEGIN { printf "%.0f\n", b - a }' > "$work/total_wall"
+  cut -d' ' -f1-3 /proc/loadavg > "$work/load"
+  date -u '+%Y-%m-%d %H:%M UTC' > "$work/date"
+  git -C "$here" rev-parse --short HEAD > "$work/commit" 2>/dev/null || echo unknown > "$work/commit"
+else
+  for f in timing.tsv total_wall load date commit; do
+    [ -r "$work/$f" ] || { echo "benchmarks.sh: --reuse: $work/$f missing (run without --reuse first)" >&2; exit 66; }
+  done
+fi
 
-t_end=$(date +%s.%N)
-total_wall=$(awk -v a="$t_start" -v b="$t_end" 'BEGIN { printf "%.0f", b - a }')
+total_wall=$(cat "$work/total_wall")
 total_cpu=$(awk -F'\t' '{s += $3} END {printf "%.0f", s}' "$work/timing.tsv")
 {
   echo "| suite | wall s | CPU s |"
@@ -157,13 +178,13 @@ total_cpu=$(awk -F'\t' '{s += $3} END {printf "%.0f", s}' "$work/timing.tsv")
     END { for (i = 0; i < n; i++) printf "| %s | %.0f | %.0f |\n", k[i], w[k[i]], c[k[i]] }' "$work/timing.tsv"
   printf '| **total** | **%s** | **%s** |\n' "$total_wall" "$total_cpu"
 } > "$work/timing.md"
-load=$(cut -d' ' -f1-3 /proc/loadavg)
+load=$(cat "$work/load")
 
 # Fill the template: a line "@@SUITE name@@" becomes the suite's commands and
 # table, "@@TIMING@@" the timing table, "@@RUN@@" one line saying when and how.
 mode="full"; [ "$quick" = 1 ] && mode="quick (--quick)"
 awk -v work="$work" -v mode="$mode" -v seeds="$seeds" -v threads="$threads" \
-    -v date="$(date -u '+%Y-%m-%d %H:%M UTC')" -v load="$load" -v commit="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)" '
+    -v date="$(cat "$work/date")" -v load="$load" -v commit="$(cat "$work/commit")" '
   /^@@SUITE [a-z-]+@@$/ {
     name = substr($2, 1, length($2) - 2)
     print "```sh"
@@ -181,7 +202,7 @@ awk -v work="$work" -v mode="$mode" -v seeds="$seeds" -v threads="$threads" \
     next
   }
   /^@@RUN@@$/ {
-    printf "Generated by `tools/benchmarks.sh` (%s mode, %s seeds per cell, %s threads) on %s at commit %s; load average at the end %s.\n", mode, seeds, threads, date, commit, load
+    printf "Generated by `tools/benchmarks.sh` (%s mode, %s seeds per cell unless the command says otherwise, %s threads) on %s at commit %s (the tables depend on the code only, not on the threads or the load); load average of the machine at the end %s.\n", mode, seeds, threads, date, commit, load
     next
   }
   { print }
