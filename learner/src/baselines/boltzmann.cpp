@@ -90,6 +90,65 @@ bool improve_greedy(const TabularMdp &mdp, const Eigen::VectorXd &q, std::vector
     return changed;
 }
 
+// Discount 1 with a horizon H: the time-varying Boltzmann policy by backward
+// induction, V_0 = 0, Q_k = R + P V_{k-1}, V_k the soft or hard backup of Q_k.
+// Everything is stored time-expanded, column (k - 1) * rows + r for k steps
+// to go, so counts * log_pi and weights^T * dlog_pi keep their meaning with
+// the counts of row_counts (which uses the same layout for discount 1).
+Status solve_finite_horizon(const TabularMdp &mdp, const Eigen::VectorXd &theta, double beta, Backup backup,
+                            bool gradient, BoltzmannSolution &out) {
+    const int S = mdp.num_states, rows = mdp.num_rows(), H = mdp.horizon, K = mdp.num_features;
+    const Eigen::VectorXd R = mdp.expected_phi * theta;
+    out.q.resize(static_cast<Eigen::Index>(H) * rows);
+    out.log_pi.resize(static_cast<Eigen::Index>(H) * rows);
+    if (gradient) {
+        out.dq.resize(static_cast<Eigen::Index>(H) * rows, K);
+        out.dlog_pi.resize(static_cast<Eigen::Index>(H) * rows, K);
+    } else {
+        out.dq.resize(0, 0);
+        out.dlog_pi.resize(0, 0);
+    }
+    out.greedy.assign(static_cast<size_t>(S), -1);
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(S), log_pi(rows), soft_v(S);
+    Eigen::MatrixXd dv = Eigen::MatrixXd::Zero(gradient ? S : 0, K), dq;
+    for (int k = 1; k <= H; ++k) {
+        const Eigen::VectorXd q = R + mdp.P * v;
+        boltzmann_policy(mdp, q, beta, log_pi, &soft_v);
+        if (!q.allFinite() || !log_pi.allFinite())
+            return Status::error(ErrorCode::kNumerical, "finite-horizon backup gave non-finite values");
+        for (int s = 0; s < S; ++s) {
+            const int b = mdp.state_row_begin[s], e = mdp.state_row_begin[s + 1];
+            int best = b < e ? b : -1;
+            for (int r = b; r < e; ++r)
+                if (q[r] > q[best] + 1e-12 * std::max(1.0, std::abs(q[best]))) best = r;
+            out.greedy[static_cast<size_t>(s)] = best;
+            v[s] = best < 0 ? 0.0 : backup == Backup::kSoft ? soft_v[s] : q[best];
+        }
+        const Eigen::Index at = static_cast<Eigen::Index>(k - 1) * rows;
+        out.q.segment(at, rows) = q;
+        out.log_pi.segment(at, rows) = log_pi;
+        if (!gradient) continue;
+        dq = mdp.expected_phi + mdp.P * dv;
+        const Eigen::VectorXd pi = log_pi.array().exp();
+        const Eigen::MatrixXd mean_dq = state_sum(mdp, pi, dq);
+        for (int r = 0; r < rows; ++r)
+            out.dlog_pi.row(at + r) = beta * (dq.row(r) - mean_dq.row(mdp.row_state[r]));
+        out.dq.middleRows(at, rows) = dq;
+        if (backup == Backup::kSoft) {
+            dv = mean_dq;
+        } else {
+            for (int s = 0; s < S; ++s) {
+                const int g = out.greedy[static_cast<size_t>(s)];
+                if (g < 0) dv.row(s).setZero();
+                else dv.row(s) = dq.row(g);
+            }
+        }
+    }
+    out.v = v;
+    out.iterations = H;
+    return Status::ok();
+}
+
 } // namespace
 
 Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, double beta,
@@ -97,8 +156,13 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
     if (Status st = check_theta(mdp, theta); !st) return st;
     if (!(beta > 0.0) || !std::isfinite(beta))
         return Status::invalid("beta must be positive and finite, got " + std::to_string(beta));
+    if (mdp.discount == 1.0) {
+        if (mdp.horizon < 1)
+            return Status::invalid("discount 1 needs a finite horizon (the MDP has none)");
+        return solve_finite_horizon(mdp, theta, beta, backup, gradient, out);
+    }
     if (!(mdp.discount > 0.0 && mdp.discount < 1.0))
-        return Status::invalid("the Boltzmann solvers need a discount in (0, 1), got " +
+        return Status::invalid("the Boltzmann solvers need a discount in (0, 1], got " +
                                std::to_string(mdp.discount));
     const int S = mdp.num_states, rows = mdp.num_rows();
     const double gamma = mdp.discount;
@@ -214,14 +278,25 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
 
 Expected<Eigen::MatrixXd> row_counts(const TabularMdp &mdp, const std::vector<Trajectory> &demos) {
     if (Status st = validate_trajectories(mdp, demos); !st) return st;
-    Eigen::MatrixXd counts = Eigen::MatrixXd::Zero(static_cast<int>(demos.size()), mdp.num_rows());
+    // Discount 1: one block of rows per number of steps to go (a demonstration
+    // of T steps is at T - t steps to go at step t, as in the causal MaxEnt
+    // likelihood), the layout of solve_finite_horizon.
+    const bool finite = mdp.discount == 1.0;
+    const int blocks = finite ? mdp.horizon : 1;
+    Eigen::MatrixXd counts = Eigen::MatrixXd::Zero(static_cast<int>(demos.size()),
+                                                   static_cast<Eigen::Index>(blocks) * mdp.num_rows());
     for (size_t i = 0; i < demos.size(); ++i) {
         const Trajectory &y = demos[i];
+        if (finite && y.steps() > mdp.horizon)
+            return Status::invalid("demonstration " + std::to_string(i) + " has " + std::to_string(y.steps()) +
+                                   " steps, more than the horizon " + std::to_string(mdp.horizon) +
+                                   " of the discount-1 MDP");
         for (int t = 0; t < y.steps(); ++t) {
             const int r = mdp.row_of(y.states[static_cast<size_t>(t)], y.actions[static_cast<size_t>(t)]);
             if (r < 0) return Status::invalid("demonstration " + std::to_string(i) + " step " +
                                               std::to_string(t) + ": inadmissible action");
-            counts(static_cast<int>(i), r) += 1.0;
+            const int block = finite ? y.steps() - t - 1 : 0;
+            counts(static_cast<int>(i), static_cast<Eigen::Index>(block) * mdp.num_rows() + r) += 1.0;
         }
     }
     return counts;

@@ -148,7 +148,8 @@ public:
 
     // Row weights of the members of cluster k.
     Eigen::VectorXd member_rows(int k) const {
-        Eigen::VectorXd w = Eigen::VectorXd::Zero(mdp_.num_rows());
+        // counts_ has one column per row, or per (steps to go, row) with discount 1.
+        Eigen::VectorXd w = Eigen::VectorXd::Zero(counts_.cols());
         for (int i = 0; i < N_; ++i)
             if (c_[static_cast<size_t>(i)] == k) w += counts_.row(i).transpose();
         return w;

@@ -1,5 +1,6 @@
 # Unit tests of the baselines (EM-MLIRL, DPM-BIRL and their Boltzmann solvers).
-add_executable(learner_baselines_tests boltzmann_test.cpp em_mlirl_test.cpp dpm_birl_test.cpp)
+add_executable(learner_baselines_tests boltzmann_test.cpp em_mlirl_test.cpp dpm_birl_test.cpp
+                                       finite_horizon_test.cpp)
 target_link_libraries(learner_baselines_tests PRIVATE memtirl_learner GTest::gtest_main)
 gtest_discover_tests(learner_baselines_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 

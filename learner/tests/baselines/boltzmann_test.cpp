@@ -146,8 +146,11 @@ TEST(Boltzmann, RejectsBadInput) {
     Eigen::VectorXd bad = th;
     bad[2] = INFINITY;
     EXPECT_EQ(solve_boltzmann(mdp, bad, 1.0, Backup::kOptimal, false, sol).code(), ErrorCode::kInvalidArgument);
+    // Discount 1 is the finite-horizon model (finite_horizon_test.cpp); only
+    // without a horizon is it refused.
     TabularMdp undiscounted = mdp;
     undiscounted.discount = 1.0;
+    undiscounted.horizon = 0;
     EXPECT_EQ(solve_boltzmann(undiscounted, th, 1.0, Backup::kSoft, false, sol).code(),
               ErrorCode::kInvalidArgument);
 }

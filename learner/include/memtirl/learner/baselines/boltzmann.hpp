@@ -62,13 +62,21 @@ struct BoltzmannSolution {
  * iteration with exact sparse evaluation (Newton's method on the soft Bellman
  * equation for kSoft), warm-started from @p out when it already holds a
  * solution of the same MDP. With @p gradient, also fills dq and dlog_pi.
- * The discount is mdp.discount (must be in (0, 1)).
+ * The discount is mdp.discount, in (0, 1); or 1 with mdp.horizon = H >= 1,
+ * the finite-horizon model: backward induction from V_0 = 0 gives the
+ * time-varying policy, and q, log_pi, dq and dlog_pi are time-expanded,
+ * H * rows entries with index (k - 1) * rows + r for k steps to go (v is V_H,
+ * greedy that of Q_H). row_counts uses the same layout, so the products
+ * below keep their meaning.
  */
 Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, double beta,
                        Backup backup, bool gradient, BoltzmannSolution &out);
 
-/** Counts of each admissible row in each demonstration (demonstrations x rows);
- *  validates every demonstration against the MDP. */
+/** Counts of each admissible row in each demonstration (demonstrations x rows;
+ *  with discount 1, demonstrations x (horizon * rows): step t of a
+ *  demonstration of T steps counts in block T - t - 1, i.e. with T - t steps
+ *  to go, as in the causal MaxEnt likelihood); validates every demonstration
+ *  against the MDP (and, with discount 1, that none is longer than the horizon). */
 Expected<Eigen::MatrixXd> row_counts(const TabularMdp &mdp, const std::vector<Trajectory> &demos);
 
 /** Per-demonstration log-likelihoods under a solution: counts * log_pi. */
