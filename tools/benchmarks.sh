@@ -14,6 +14,9 @@ doc=""
 threads=2
 quick=0
 reuse=0
+resume=0
+only=""
+hw_seeds_opt=""
 seeds=10
 seeds_given=0
 template="$here/tools/benchmarks/benchmarks.md.in"
@@ -30,6 +33,12 @@ options:
                  the ctest integration test); the document goes to WORK/benchmarks.md
   --reuse        run nothing: refill the template from the CSVs, commands and times
                  already in WORK (after editing the template's text)
+  --resume       keep WORK and run only the suites without a finished table there
+                 (after an interrupted run); the times are those of the runs made
+  --only LIST    run only these suites (comma-separated: onion-default, onion-uniform,
+                 onion-eps, gridworld, objectworld, garnet, highway); the document
+                 needs the others' tables in WORK already (with --resume)
+  --highway-seeds K  seeds of the highway suite (default min(3, --seeds))
   --build DIR    build folder holding bin/ (default build)
   --work DIR     folder for problems, CSVs and tables (default build/benchmarks, or
                  build/benchmarks-quick with --quick); emptied first
@@ -49,10 +58,14 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --quick) quick=1; shift ;;
     --reuse) reuse=1; shift ;;
-    --build|--work|--doc|--threads|--seeds)
+    --resume) resume=1; shift ;;
+    --build|--work|--doc|--threads|--seeds|--only|--highway-seeds)
       [ $# -ge 2 ] || { echo "benchmarks.sh: $1 needs a value" >&2; exit 64; }
       case "$1" in
-        --build) build="$2" ;; --work) work="$2" ;; --doc) doc="$2" ;;
+        --build) build="$2" ;; --work) work="$2" ;; --doc) doc="$2" ;; --only) only=",$2," ;;
+        --highway-seeds)
+          [[ "$2" =~ ^[1-9][0-9]{0,2}$ ]] || { echo "benchmarks.sh: $1 must be an integer 1..999, got '$2'" >&2; exit 64; }
+          hw_seeds_opt="$2" ;;
         --threads|--seeds)
           [[ "$2" =~ ^[1-9][0-9]{0,2}$ ]] || { echo "benchmarks.sh: $1 must be an integer 1..999, got '$2'" >&2; exit 64; }
           if [ "$1" = --threads ]; then threads="$2"; else seeds="$2"; seeds_given=1; fi ;;
@@ -82,11 +95,11 @@ export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
 
 p="$work/problems"
 t_start=$(date +%s.%N)
-if [ "$reuse" = 0 ]; then
+if [ "$reuse" = 0 ] && [ "$resume" = 0 ]; then
   rm -rf "$work"
-  mkdir -p "$p"
-  : > "$work/timing.tsv"
 fi
+mkdir -p "$p"
+[ -e "$work/timing.tsv" ] || : > "$work/timing.tsv"
 
 # run NAME CMD... : runs one command, logs it, appends to NAME's command list
 # and records its wall and CPU time (user + system of the process and its
@@ -110,8 +123,15 @@ run() {
 # suite NAME K "N LIST" SEEDS EXPERIMENT-ARGS... : every method on one problem.
 # K is the number of true behaviours, given to EM-MLIRL as its known K; a
 # second EM-MLIRL run with K = 2 is added when K is not 2.
+wanted() { # NAME: whether this run makes suite NAME
+  if [ -n "$only" ] && [[ "$only" != *",$1,"* ]]; then return 1; fi
+  if [ "$resume" = 1 ] && [ -s "$work/$1/table.tsv" ]; then return 1; fi
+  return 0
+}
+
 suite() {
   local name="$1" k="$2" sizes="$3" nseeds="$4"; shift 4
+  wanted "$name" || return 0
   local common=("$@" --n "$sizes" --seeds "$nseeds" --threads "$threads" --no-plot)
   run "$name" "$bin/memtirl-experiment" "${common[@]}" --methods maxent,memtirl,emmlirl,dpmbirl \
       --param "emmlirl:clusters=$k" --out "$work/$name/main"
@@ -130,6 +150,8 @@ suite() {
 
 problem() { # NAME ARGS... : one memtirl-problem call, listed with the suite that uses it
   local name="$1"; shift
+  wanted "$name" || return 0
+  rm -rf "$work/$name"
   run "$name" "$bin/memtirl-problem" "$@"
 }
 
@@ -141,7 +163,7 @@ if [ "$quick" = 1 ]; then
   gw=(--size 4 --block 2); hw=(--cells 3 --car-size 1 --horizon 10); ow=(--size 6); ga=(--states 20)
   gw_k=2
 else
-  onion_n=4,16,64; eps_n=16,64; gw_n=6,24; hw_n=6; ow_n=8,16; ga_n=6,24; hw_seeds=$(( seeds < 3 ? seeds : 3 ))
+  onion_n=4,16,64; eps_n=16,64; gw_n=6,24; hw_n=6; ow_n=8,16; ga_n=6,24; hw_seeds=${hw_seeds_opt:-$(( seeds < 3 ? seeds : 3 ))}
   gw=(); hw=(); ow=(--size 10); ga=()
   gw_k=5
 fi
@@ -158,8 +180,8 @@ if [ "$reuse" = 0 ]; then
   suite garnet 3 "$ga_n" "$seeds" --mdp "$p/garnet.mdp.json" --random-experts 3:3
   problem highway highway "${hw[@]}" --out "$p/highway"
   suite highway 3 "$hw_n" "$hw_seeds" --mdp "$p/highway.mdp.json" --experts "$p/highway.experts.ini"
-  t_end=$(date +%s.%N)
-  awk -v a="$t_start" -v b="$t_end" 'BEGIN { printf "%.0f\n", b - a }' > "$work/total_wall"
+  # Wall time as the sum of the suites' (a resumed run adds its own).
+  awk -F'\t' '{s += $2} END {printf "%.0f\n", s}' "$work/timing.tsv" > "$work/total_wall"
   cut -d' ' -f1-3 /proc/loadavg > "$work/load"
   date -u '+%Y-%m-%d %H:%M UTC' > "$work/date"
   git -C "$here" rev-parse --short HEAD > "$work/commit" 2>/dev/null || echo unknown > "$work/commit"
@@ -169,6 +191,9 @@ else
   done
 fi
 
+for name in onion-default onion-uniform onion-eps gridworld objectworld garnet highway; do
+  [ -s "$work/$name/table.md" ] || { echo "benchmarks.sh: no table for $name in $work yet (run it, or --resume)" >&2; exit 70; }
+done
 total_wall=$(cat "$work/total_wall")
 total_cpu=$(awk -F'\t' '{s += $3} END {printf "%.0f", s}' "$work/timing.tsv")
 {

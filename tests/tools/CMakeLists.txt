@@ -22,5 +22,11 @@ add_test(NAME tools.file_exit_codes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/file_exit_codes.sh ${CMAKE_BINARY_DIR} 7693)
 set_tests_properties(tools.file_exit_codes PROPERTIES LABELS integration TIMEOUT 120)
 
+# The reduced docs/benchmarks.md (tools/benchmarks.sh --quick): about 17 CPU
+# seconds, longer in wall time on a loaded machine.
+add_test(NAME tools.benchmarks_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks_quick.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(tools.benchmarks_quick PROPERTIES LABELS integration TIMEOUT 600)
+
 # The build's bus key for every test above (common/bus).
 memtirl_bus_test_env()
