@@ -14,6 +14,7 @@ doc=""
 threads=2
 quick=0
 reuse=0
+partial=0
 resume=0
 only=""
 hw_seeds_opt=""
@@ -33,8 +34,13 @@ options:
                  the ctest integration test); the document goes to WORK/benchmarks.md
   --reuse        run nothing: refill the template from the CSVs, commands and times
                  already in WORK (after editing the template's text)
-  --resume       keep WORK and run only the suites without a finished table there
-                 (after an interrupted run); the times are those of the runs made
+  --resume       keep WORK: suites with a finished table there are kept, and of the
+                 others every command that already finished (same command line) is
+                 not run again but its recorded times are used (after an
+                 interrupted run; every run is deterministic, so the tables are
+                 those of an uninterrupted run)
+  --partial      write the document even if a suite has no table in WORK (its
+                 section then says so)
   --only LIST    run only these suites (comma-separated: onion-default, onion-uniform,
                  onion-eps, gridworld, objectworld, garnet, highway); the document
                  needs the others' tables in WORK already (with --resume)
@@ -59,6 +65,7 @@ while [ $# -gt 0 ]; do
     --quick) quick=1; shift ;;
     --reuse) reuse=1; shift ;;
     --resume) resume=1; shift ;;
+    --partial) partial=1; shift ;;
     --build|--work|--doc|--threads|--seeds|--only|--highway-seeds)
       [ $# -ge 2 ] || { echo "benchmarks.sh: $1 needs a value" >&2; exit 64; }
       case "$1" in
@@ -108,6 +115,14 @@ run() {
   local name="$1"; shift
   mkdir -p "$work/$name"
   printf '%s\n' "$*" >> "$work/$name/commands.txt"
+  # A command that already finished in WORK (same command line) is not run
+  # again with --resume; its recorded times are used.
+  local key
+  key="$work/$name/done.$(printf '%s' "$*" | md5sum | cut -c1-16)"
+  if [ "$resume" = 1 ] && [ -s "$key" ]; then
+    cat "$key" >> "$work/timing.tsv"
+    return 0
+  fi
   if ! /usr/bin/time -f '%e %U %S' -o "$work/$name/time.$$" "$@" > "$work/$name/last.log" 2>&1; then
     echo "benchmarks.sh: failed: $*" >&2
     tail -5 "$work/$name/last.log" >&2
@@ -117,7 +132,8 @@ run() {
   cat "$work/$name/last.log" >> "$work/$name/log.txt"
   read -r wall user sys < "$work/$name/time.$$"
   rm -f "$work/$name/time.$$"
-  printf '%s\t%s\t%s\n' "$name" "$wall" "$(awk -v u="$user" -v s="$sys" 'BEGIN { print u + s }')" >> "$work/timing.tsv"
+  printf '%s\t%s\t%s\n' "$name" "$wall" "$(awk -v u="$user" -v s="$sys" 'BEGIN { print u + s }')" > "$key"
+  cat "$key" >> "$work/timing.tsv"
 }
 
 # suite NAME K "N LIST" SEEDS EXPERIMENT-ARGS... : every method on one problem.
@@ -129,9 +145,22 @@ wanted() { # NAME: whether this run makes suite NAME
   return 0
 }
 
+# start NAME: a suite (re)starts: its command list and its lines in the
+# timing table are rebuilt (finished commands are replayed by run).
+started=","
+start() {
+  [[ "$started" == *",$1,"* ]] && return 0
+  started+="$1,"
+  mkdir -p "$work/$1"
+  rm -f "$work/$1/commands.txt"
+  awk -F'\t' -v n="$1" '$1 != n' "$work/timing.tsv" > "$work/timing.tsv.tmp"
+  mv "$work/timing.tsv.tmp" "$work/timing.tsv"
+}
+
 suite() {
   local name="$1" k="$2" sizes="$3" nseeds="$4"; shift 4
   wanted "$name" || return 0
+  start "$name"
   local common=("$@" --n "$sizes" --seeds "$nseeds" --threads "$threads" --no-plot)
   run "$name" "$bin/memtirl-experiment" "${common[@]}" --methods maxent,memtirl,emmlirl,dpmbirl \
       --param "emmlirl:clusters=$k" --out "$work/$name/main"
@@ -151,7 +180,7 @@ suite() {
 problem() { # NAME ARGS... : one memtirl-problem call, listed with the suite that uses it
   local name="$1"; shift
   wanted "$name" || return 0
-  rm -rf "$work/$name"
+  start "$name"
   run "$name" "$bin/memtirl-problem" "$@"
 }
 
@@ -192,7 +221,8 @@ else
 fi
 
 for name in onion-default onion-uniform onion-eps gridworld objectworld garnet highway; do
-  [ -s "$work/$name/table.md" ] || { echo "benchmarks.sh: no table for $name in $work yet (run it, or --resume)" >&2; exit 70; }
+  [ -s "$work/$name/table.md" ] || [ "$partial" = 1 ] \
+    || { echo "benchmarks.sh: no table for $name in $work yet (run it, or --resume)" >&2; exit 70; }
 done
 total_wall=$(cat "$work/total_wall")
 total_cpu=$(awk -F'\t' '{s += $3} END {printf "%.0f", s}' "$work/timing.tsv")
@@ -212,13 +242,19 @@ awk -v work="$work" -v mode="$mode" -v seeds="$seeds" -v threads="$threads" \
     -v date="$(cat "$work/date")" -v load="$load" -v commit="$(cat "$work/commit")" '
   /^@@SUITE [a-z-]+@@$/ {
     name = substr($2, 1, length($2) - 2)
-    print "```sh"
-    while ((getline line < (work "/" name "/commands.txt")) > 0) print line
+    c = 0
+    while ((getline line < (work "/" name "/commands.txt")) > 0) cmd[++c] = line
     close(work "/" name "/commands.txt")
-    print "```"
-    print ""
-    while ((getline line < (work "/" name "/table.md")) > 0) print line
+    if (c > 0) {
+      print "```sh"
+      for (i = 1; i <= c; i++) print cmd[i]
+      print "```"
+      print ""
+    }
+    n = 0
+    while ((getline line < (work "/" name "/table.md")) > 0) { print line; n++ }
     close(work "/" name "/table.md")
+    if (n == 0) print "*Not run in this regeneration (`--partial`; see \"Cost\").*"
     next
   }
   /^@@TIMING@@$/ {

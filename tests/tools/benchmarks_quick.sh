@@ -31,7 +31,7 @@ for s in onion-default:4 onion-uniform:4 onion-eps:4 objectworld:4 gridworld:5 g
   name="${s%%:*}" rows="${s##*:}"
   t="$W/work/$name/table.tsv"
   [ "$(wc -l <"$t")" -eq "$rows" ] || fail "$name: $(wc -l <"$t") rows, expected $rows"
-  [ "$(grep -c "^| " "$W/work/$name/table.md")" -eq $((rows + 2)) ] || fail "$name: Markdown table has the wrong size"
+  [ "$(grep -c "^|" "$W/work/$name/table.md")" -eq $((rows + 2)) ] || fail "$name: Markdown table has the wrong size"
   grep -q "^build\|memtirl-experiment" "$W/work/$name/commands.txt" || fail "$name: no command recorded"
   # label N runs failed evd mile ari fscore right clusters cpu
   awk -F'\t' -v n="$name" '
