@@ -92,7 +92,8 @@ void usage(FILE *out)
         "  ile_detail.csv     the same runs with the all-state and start-weighted ILE, EVD (mean\n"
         "                     start-weighted value loss), matched ILE/EVD (each true behaviour\n"
         "                     against the learned cluster holding most of its demonstrations),\n"
-        "                     NMI, pairwise F-score, true behaviours, iterations, objective, error\n"
+        "                     NMI, pairwise F-score, true behaviours, iterations, objective, CPU\n"
+        "                     seconds of the run's learning (cpu_seconds), error\n"
         "  summary.txt        the table printed on stdout (mean +- std per method and N)\n"
         "  ile.dat, ile.gp, ile.png, ile.pdf  figure of the mean ILE over seeds +- one std\n"
         "                     (whole bars) per method (paper names: ME-MTIRL, DPM-BIRL, EM-MLIRL)\n"
@@ -459,7 +460,8 @@ int main(int argc, char **argv)
     }
     std::fprintf(f, "method,n_demos,seed,ile,ile_pct,clusters,ari,seconds\n");
     std::fprintf(g, "method,n_demos,seed,ile,ile_pct,ile_all,ile_all_pct,ile_start,ile_states,clusters,ari,seconds,"
-                    "iterations,objective,evd,matched_ile,matched_ile_pct,matched_evd,nmi,fscore,behaviours,error\n");
+                    "iterations,objective,evd,matched_ile,matched_ile_pct,matched_evd,nmi,fscore,behaviours,cpu_seconds,"
+                    "error\n");
     for (const Run &r : runs) {
         if (!r.ok) {
             ++failures;
@@ -469,16 +471,16 @@ int main(int argc, char **argv)
             std::string err = r.error;
             std::replace(err.begin(), err.end(), ',', ';');
             std::replace(err.begin(), err.end(), '"', '\'');
-            std::fprintf(g, "%s,%d,%d,nan,nan,nan,nan,nan,0,0,nan,%.6f,0,nan,nan,nan,nan,nan,nan,nan,0,\"%s\"\n",
-                         r.method.c_str(), r.n, r.seed, r.seconds, err.c_str());
+            std::fprintf(g, "%s,%d,%d,nan,nan,nan,nan,nan,0,0,nan,%.6f,0,nan,nan,nan,nan,nan,nan,nan,0,%.6f,\"%s\"\n",
+                         r.method.c_str(), r.n, r.seed, r.seconds, r.cpu_seconds, err.c_str());
             continue;
         }
         std::fprintf(f, "%s,%d,%d,%.10g,%.10g,%d,%.10g,%.6f\n", r.method.c_str(), r.n, r.seed, r.ile, r.ile_pct,
                      r.clusters, r.ari, r.seconds);
-        std::fprintf(g, "%s,%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%.10g,%.6f,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,\n",
+        std::fprintf(g, "%s,%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%.10g,%.6f,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.6f,\n",
                      r.method.c_str(), r.n, r.seed, r.ile, r.ile_pct, r.ile_all, r.ile_all_pct, r.ile_start,
                      r.ile_states, r.clusters, r.ari, r.seconds, r.iterations, r.objective, r.evd, r.matched_ile,
-                     r.matched_ile_pct, r.matched_evd, r.nmi, r.fscore, r.behaviours);
+                     r.matched_ile_pct, r.matched_evd, r.nmi, r.fscore, r.behaviours, r.cpu_seconds);
     }
     bool write_ok = std::fclose(f) == 0;
     write_ok = std::fclose(g) == 0 && write_ok;
