@@ -81,16 +81,27 @@ def test_progress_callback_and_cancel(onion):
         memtirl.learn("memtirl", m, demos, progress=boom)
 
 
-def test_ctrl_c_interrupts_a_long_run():
+# EM-MLIRL and DPM-BIRL are asked at every solve within an iteration; on
+# 2,000 states one of their iterations takes far longer than the limit below.
+LONG_RUNS = {
+    "memtirl": (400, "restarts=20, max_clusters=8"),
+    "emmlirl": (2000, "clusters=3, restarts=5"),
+    "dpmbirl": (2000, ""),
+}
+
+
+@pytest.mark.parametrize("method", sorted(LONG_RUNS))
+def test_ctrl_c_interrupts_a_long_run(method):
     """SIGINT during learn() raises KeyboardInterrupt within an iteration, not at the end."""
-    code = textwrap.dedent("""
+    states, kw = LONG_RUNS[method]
+    code = textwrap.dedent(f"""
         import sys, time, memtirl
-        p = memtirl.garnet(states=400, actions=4, features=12, experts=3, seed=5)
+        p = memtirl.garnet(states={states}, actions=4, features=12, experts=3, seed=5)
         demos = memtirl.sample_demonstrations(p.mdp, list(p.weights), 60, seed=1)
         print("ready", flush=True)
         t = time.monotonic()
         try:
-            memtirl.learn("memtirl", p.mdp, demos, restarts=20, max_clusters=8)
+            memtirl.learn("{method}", p.mdp, demos, {kw})
             print("finished", time.monotonic() - t)
         except KeyboardInterrupt:
             print("interrupted", time.monotonic() - t, flush=True)

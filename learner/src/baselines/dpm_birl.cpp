@@ -273,14 +273,21 @@ Expected<DpmBirlResult> dpm_birl_sample(const TabularMdp &mdp, const std::vector
 
     double log_mult = 0.0;
     long w_prop = 0, w_acc = 0;
+    // The latest report, repeated between the weight moves (each one a solve)
+    // so that a cancel is heard within a sweep, not only after it: one sweep
+    // can take a minute on a large MDP.
+    Progress last;
+    const Status cancelled = Status::error(ErrorCode::kCancelled, "cancelled");
     for (int sweep = 0; sweep < options.iterations; ++sweep) {
         if (Status st = s.assignment_sweep(); !st) return st;
+        if (progress && !progress(last)) return cancelled;
         int props = 0, accs = 0;
         for (int k = 0; k < static_cast<int>(s.clusters_.size()); ++k) {
             const double tau = options.step_size * std::exp(log_mult) /
                                std::sqrt(static_cast<double>(s.clusters_[static_cast<size_t>(k)].n));
             for (int m = 0; m < options.weight_steps; ++m) {
                 bool acc = false;
+                if (progress && !progress(last)) return cancelled;
                 if (Status st = s.weight_move(k, tau, acc); !st) return st;
                 ++props;
                 accs += acc ? 1 : 0;
@@ -308,12 +315,11 @@ Expected<DpmBirlResult> dpm_birl_sample(const TabularMdp &mdp, const std::vector
             trace.first_theta.col(sweep - options.burn_in) = s.clusters_[static_cast<size_t>(s.c_[0])].theta;
         }
         if (progress) {
-            Progress p;
-            p.iteration = sweep + 1;
-            p.objective = lp / N;
-            p.clusters = static_cast<int>(s.clusters_.size());
-            p.progress = static_cast<double>(sweep + 1) / options.iterations;
-            if (!progress(p)) return Status::error(ErrorCode::kCancelled, "cancelled");
+            last.iteration = sweep + 1;
+            last.objective = lp / N;
+            last.clusters = static_cast<int>(s.clusters_.size());
+            last.progress = static_cast<double>(sweep + 1) / options.iterations;
+            if (!progress(last)) return cancelled;
         }
     }
     trace.assignment_acceptance =

@@ -1,6 +1,7 @@
 #include "memtirl/learner/baselines/em_mlirl.hpp"
 
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -52,8 +53,17 @@ struct ClusterObjective {
     double beta;
     BoltzmannSolution *sol;
     Status error;
+    /// Asked before every solve: one M-step can take minutes on a large MDP,
+    /// and a cancel must not wait for the EM iteration to end.
+    const std::function<bool()> *still_wanted = nullptr;
 
     double operator()(const Eigen::VectorXd &theta, Eigen::VectorXd &grad) {
+        if (error && still_wanted && !(*still_wanted)())
+            error = Status::error(ErrorCode::kCancelled, "cancelled");
+        if (!error) { // cancelled, or an earlier solve failed: no more work
+            grad.setZero(theta.size());
+            return -std::numeric_limits<double>::infinity();
+        }
         Status st = solve_boltzmann(*mdp, theta, beta, Backup::kSoft, true, *sol);
         if (!st) {
             // Soft values of a finite theta always exist; a failure here is a
@@ -129,6 +139,10 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
     Eigen::MatrixXd best_theta, best_z;
     int total_iterations = 0;
     const int planned = options.restarts * options.em_iterations;
+    // The latest report, repeated while an EM iteration runs so that the
+    // callback (which may cancel) is asked at every solve.
+    Progress last;
+    const std::function<bool()> still_wanted = [&] { return !progress || progress(last); };
 
     for (int restart = 0; restart < options.restarts; ++restart) {
         Eigen::MatrixXd theta(K, D);
@@ -153,7 +167,7 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
                 const double mass = z.col(d).dot(steps);
                 if (mass < 1e-9) continue; // an empty cluster has no likelihood to climb
                 ClusterObjective obj{&mdp, counts.transpose() * z.col(d), mass, penalty, options.beta,
-                                     &sols[static_cast<size_t>(d)], Status::ok()};
+                                     &sols[static_cast<size_t>(d)], Status::ok(), &still_wanted};
                 LbfgsOptions lo;
                 lo.max_iterations = options.mstep_iterations;
                 lo.gradient_tolerance = 1e-8;
@@ -174,14 +188,11 @@ Expected<MultiTaskResult> em_mlirl_learn(const TabularMdp &mdp, const std::vecto
             const double gain = next - total;
             total = next;
             ++total_iterations;
-            if (progress) {
-                Progress p;
-                p.iteration = total_iterations;
-                p.objective = total / N;
-                p.clusters = D;
-                p.progress = std::min(1.0, static_cast<double>(restart * options.em_iterations + it + 1) / planned);
-                if (!progress(p)) return Status::error(ErrorCode::kCancelled, "cancelled");
-            }
+            last.iteration = total_iterations;
+            last.objective = total / N;
+            last.clusters = D;
+            last.progress = std::min(1.0, static_cast<double>(restart * options.em_iterations + it + 1) / planned);
+            if (!still_wanted()) return Status::error(ErrorCode::kCancelled, "cancelled");
             if (gain <= options.tolerance * std::max(1.0, std::abs(total))) break;
         }
         if (total > best_total) {

@@ -274,14 +274,20 @@ TEST(DpmBirl, RespectsTheClusterBoundAndReportsProgress) {
     o.iterations = 15;
     o.burn_in = 5;
     o.keep_trace = true;
-    int calls = 0;
+    // Reports repeat within a sweep (so a cancel is heard there); each sweep
+    // adds one new iteration.
+    int sweeps = 0, seen = 0;
     Expected<DpmBirlResult> r = dpm_birl_sample(mdp, demos, o, [&](const Progress &p) {
-        ++calls;
+        EXPECT_GE(p.iteration, seen);
+        if (p.iteration > seen) {
+            ++sweeps;
+            seen = p.iteration;
+        }
         EXPECT_LE(p.clusters, 2);
         return true;
     });
     ASSERT_TRUE(r.has_value()) << r.error();
-    EXPECT_EQ(calls, o.iterations);
+    EXPECT_EQ(sweeps, o.iterations);
     for (int c : r->trace.clusters) EXPECT_LE(c, 2);
     int cancel_calls = 0;
     Expected<DpmBirlResult> cancelled = dpm_birl_sample(mdp, demos, o, [&](const Progress &) {
@@ -290,6 +296,21 @@ TEST(DpmBirl, RespectsTheClusterBoundAndReportsProgress) {
     ASSERT_FALSE(cancelled.has_value());
     EXPECT_EQ(cancelled.status().code(), ErrorCode::kCancelled);
     EXPECT_EQ(cancel_calls, 4);
+}
+
+// A cancel is heard within the first sweep, before its weight moves run.
+TEST(DpmBirl, CancelIsHeardBeforeTheFirstSweepEnds) {
+    const TabularMdp mdp = onion();
+    const std::vector<Trajectory> demos = sample_demos(mdp, 6, 20, 3);
+    int calls = 0, first_iteration = -1;
+    Expected<DpmBirlResult> r = dpm_birl_sample(mdp, demos, {}, [&](const Progress &p) {
+        if (calls++ == 0) first_iteration = p.iteration;
+        return false;
+    });
+    ASSERT_FALSE(r.has_value());
+    EXPECT_EQ(r.status().code(), ErrorCode::kCancelled);
+    EXPECT_EQ(first_iteration, 0);
+    EXPECT_EQ(calls, 1);
 }
 
 TEST(DpmBirl, RejectsBadInputWithClearErrors) {

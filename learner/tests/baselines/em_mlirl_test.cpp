@@ -115,6 +115,22 @@ TEST(EmMlirl, ReportsProgressAndStopsWhenCancelled) {
     EXPECT_EQ(calls, 3);
 }
 
+// A cancel is heard inside an EM iteration (at the M-step's solves), not only
+// after it: on a large MDP one iteration can take minutes.
+TEST(EmMlirl, CancelIsHeardBeforeTheFirstIterationEnds) {
+    const TabularMdp mdp = onion();
+    const std::vector<Trajectory> demos = sample_demos(mdp, 2, 20, 3);
+    int calls = 0, first_iteration = -1;
+    Expected<MultiTaskResult> r = em_mlirl_learn(mdp, demos, {}, [&](const Progress &p) {
+        if (calls++ == 0) first_iteration = p.iteration;
+        return false;
+    });
+    ASSERT_FALSE(r.has_value());
+    EXPECT_EQ(r.status().code(), ErrorCode::kCancelled);
+    EXPECT_EQ(first_iteration, 0);
+    EXPECT_EQ(calls, 1);
+}
+
 TEST(EmMlirl, RejectsBadInputWithClearErrors) {
     const TabularMdp mdp = onion();
     const std::vector<Trajectory> demos = sample_demos(mdp, 1, 10, 3);

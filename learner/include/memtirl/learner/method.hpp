@@ -36,7 +36,8 @@ struct Progress {
     double progress = 0.0; ///< 0..1, an estimate
 };
 
-/** Return false to cancel the run. */
+/** Return false to cancel the run. A method may call it again with the same
+ *  report while a long iteration runs, so that a cancel is heard promptly. */
 using ProgressCallback = std::function<bool(const Progress &)>;
 
 /** Options every method understands; method-specific ones go in params by
