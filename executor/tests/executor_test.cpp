@@ -491,12 +491,12 @@ TEST(ModelFile, LoadsAndReportsErrors)
     EXPECT_NE(std::string(err).find("No such file"), std::string::npos) << err;
     // The one model-file limit (memtirl/msg_file.h): a valid model padded one
     // byte past the largest learned_model_t is refused by its size.
-    buf.resize(387934 + 1, 0);
+    buf.resize(387971 + 1, 0);
     f = std::fopen(path.c_str(), "wb");
     std::fwrite(buf.data(), 1, buf.size(), f);
     std::fclose(f);
     EXPECT_EQ(ex_model_load_file(path.c_str(), &m, err, sizeof err), -1);
-    EXPECT_NE(std::string(err).find("387934 bytes"), std::string::npos) << err;
+    EXPECT_NE(std::string(err).find("387971 bytes"), std::string::npos) << err;
     std::remove(path.c_str());
 }
 

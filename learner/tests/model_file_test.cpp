@@ -76,7 +76,7 @@ TEST(ModelFile, RejectsGarbageAndBadModels)
     r = read_model_file(path);
     ASSERT_FALSE(r);
     EXPECT_EQ(r.status().code(), ErrorCode::kInvalidArgument);
-    EXPECT_NE(r.error().find("387934 bytes"), std::string::npos) << r.error();
+    EXPECT_NE(r.error().find("387971 bytes"), std::string::npos) << r.error();
     std::remove(path.c_str());
 
     memtirl::learned_model_t bad{};

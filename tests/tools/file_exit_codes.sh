@@ -45,13 +45,13 @@ expect 66 "$bin/memtirl-sort-table" --csv "$work/t.csv" --label x --count-from-m
 expect 65 "$bin/memtirl-sort-table" --csv "$work/t.csv" --label x --count-from-model "$work/bad.model"
 expect 73 "$bin/memtirl-sort-table" --csv "$work/no/such/dir/t.csv" --label x
 # One size limit for every model file (memtirl/msg_file.h): the largest valid
-# learned_model_t, 387,934 bytes. The experts' model padded past it is refused
+# learned_model_t, 387,971 bytes. The experts' model padded past it is refused
 # by both readers, with the limit in the message.
-cp "$work/good.model" "$work/big.model" && truncate -s 387935 "$work/big.model"
+cp "$work/good.model" "$work/big.model" && truncate -s 387972 "$work/big.model"
 for cmd in "memtirl-executor --model" "memtirl-sort-table --csv $work/t.csv --label x --count-from-model"; do
   # shellcheck disable=SC2086
   expect 65 "$bin/"$cmd "$work/big.model"
-  grep -q "387934 bytes" "$work/err" || { echo "FAIL: ${cmd%% *} did not name the model size limit"; failures=$((failures + 1)); }
+  grep -q "387971 bytes" "$work/err" || { echo "FAIL: ${cmd%% *} did not name the model size limit"; failures=$((failures + 1)); }
 done
 expect 65 "$bin/memtirl-learner" --store "$work/bad-store"
 expect 74 "$bin/memtirl-learner" --store /proc/self/no-such-dir

@@ -78,7 +78,7 @@ TEST(ModelFile, TheLimitIsTheLargestValidEncoding)
 {
     ASSERT_NE(model_type(), nullptr);
     EXPECT_EQ(size_t(MEMTIRL_MODEL_FILE_MAX_BYTES), model_type()->max_size);
-    EXPECT_EQ(size_t(MEMTIRL_MODEL_FILE_MAX_BYTES), size_t(387934));
+    EXPECT_EQ(size_t(MEMTIRL_MODEL_FILE_MAX_BYTES), size_t(387971));
 }
 
 TEST(ModelFile, ValidModelsReadBackExactly)
@@ -108,7 +108,7 @@ TEST(ModelFile, OversizeFilesAreRefusedBeforeReading)
     r = read(p);
     EXPECT_EQ(r.r, MEMTIRL_MSG_FILE_TOO_LARGE);
     EXPECT_NE(r.err.find(p), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("387934 bytes"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("387971 bytes"), std::string::npos) << r.err;
     EXPECT_EQ(memtirl_msg_file_exit_code(r.r), MT_EXIT_DATAERR);
     // A valid model followed by more bytes than the limit allows: still too large.
     auto m = valid_model(3);

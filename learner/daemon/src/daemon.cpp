@@ -383,6 +383,10 @@ int Daemon::init()
     if (!cfg_.store_dir.empty())
         std::fprintf(stderr, "memtirl-learner: store %s: %zu demonstrations, %zu models, %zu duplicates skipped\n",
                      store_.log().path().c_str(), rep.demos, rep.models, rep.duplicates);
+    if (rep.superseded_models)
+        std::fprintf(stderr, "memtirl-learner: store holds %zu models of an earlier message version (another "
+                     "learned_model_t fingerprint); they are not served, and their ids are never reused\n",
+                     rep.superseded_models);
     if (rep.compacted)
         std::fprintf(stderr, "memtirl-learner: store compacted (%zu models): %llu -> %llu bytes\n",
                      rep.models, (unsigned long long)rep.bytes_before_compaction,

@@ -775,6 +775,17 @@ Status DemoStore::open(const std::string &dir, const StoreLimits &limits, OpenRe
             return true;
         }
         if (type == kRecordModel) {
+            // A model written by a build with another learned_model_t (its
+            // fields changed since): the CRC says the bytes are intact, so
+            // this is an upgrade, not damage.
+            if (len >= 8) {
+                uint64_t fp = 0;
+                for (int b = 0; b < 8; ++b) fp = fp << 8 | p[b];
+                if (fp != uint64_t(memtirl::learned_model_t::getHash())) {
+                    ++rep.superseded_models;
+                    return true;
+                }
+            }
             // The CRC only proves the record is what was written; the
             // generated decoder must still never see a bad length.
             if (!memtirl::learner::check_model_encoding(p, len)) return false;

@@ -144,16 +144,17 @@ TEST(Store, AStoreWrittenBeforeZlibLoadsUnchanged)
     EXPECT_FALSE(rep.id_mark_damaged);
     EXPECT_FALSE(s.degraded());
     EXPECT_EQ(rep.demos, 12u);
-    EXPECT_EQ(rep.models, 2u);
+    // Its two models are of the learned_model_t before the incremental
+    // fields were appended: intact, superseded, not damage.
+    EXPECT_EQ(rep.models, 0u);
+    EXPECT_EQ(rep.superseded_models, 2u);
     ASSERT_EQ(s.demos().size(), 12u);
     for (size_t i = 0; i < 12; ++i) {
         EXPECT_EQ(s.demos()[i].id, int64_t(500 + i));
         EXPECT_EQ(s.demos()[i].sender, 3);
         EXPECT_EQ(s.demos()[i].actions.size(), 50u);
     }
-    memtirl::learned_model_t last;
-    ASSERT_GT(last.decode(s.last_model().data(), 0, int(s.last_model().size())), 0);
-    EXPECT_EQ(last.model_id, 2);
+    EXPECT_TRUE(s.last_model().empty());
     EXPECT_EQ(s.last_model_id(), rep.id_from_mark);
     EXPECT_GE(rep.id_from_mark, 2);
     // Nothing was rewritten, and a new id follows the old ones.

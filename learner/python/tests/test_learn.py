@@ -81,11 +81,13 @@ def test_progress_callback_and_cancel(onion):
         memtirl.learn("memtirl", m, demos, progress=boom)
 
 
-# EM-MLIRL and DPM-BIRL are asked at every solve within an iteration; on
-# 2,000 states one of their iterations takes far longer than the limit below.
+# EM-MLIRL and DPM-BIRL are asked at every solve within an iteration; at
+# these sizes one of their iterations takes longer than the limit below
+# (EM-MLIRL at 1,000 states, on a loaded 2-core machine: 46 s for its first
+# iteration, at most 3.1 s between two reports).
 LONG_RUNS = {
     "memtirl": (400, "restarts=20, max_clusters=8"),
-    "emmlirl": (2000, "clusters=3, restarts=5"),
+    "emmlirl": (1000, "clusters=3, restarts=5"),
     "dpmbirl": (2000, ""),
 }
 

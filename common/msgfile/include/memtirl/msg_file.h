@@ -24,7 +24,7 @@ typedef enum memtirl_msg_file_result {
 
 /** The one size limit of a model file: the largest valid encoding of
  *  learned_model_t, derived from the maxima of lcmtypes/learned_model_t.lcm
- *  (387,934 bytes today). A file cannot hold more than one encoding, so a
+ *  (387,971 bytes today). A file cannot hold more than one encoding, so a
  *  bigger file is refused before it is read. */
 #define MEMTIRL_MODEL_FILE_MAX_BYTES MEMTIRL_WIRE_MAX_SIZE_learned_model_t
 

@@ -220,6 +220,10 @@ public:
         LoadReport log;
         size_t demos = 0;          ///< demonstrations reloaded
         size_t models = 0;         ///< model records seen
+        /// Model records of an earlier learned_model_t (another fingerprint):
+        /// intact (their CRC holds) but no longer decodable, so not served and
+        /// not damage; their ids stay reserved by DIR/model-id.
+        size_t superseded_models = 0;
         size_t duplicates = 0;     ///< duplicate demonstration records skipped
         size_t over_capacity = 0;  ///< demonstrations beyond max_demos skipped (kept on disk)
         bool compacted = false;    ///< the log was rewritten (more than kCompactModels models)
