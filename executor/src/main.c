@@ -542,8 +542,6 @@ static int64_t grant_time(executor_t *st, double seconds)
 }
 
 typedef struct grant_arg {
-    cond_fn done;          /* what the wait is for; NULL: only the grant */
-    const void *done_arg;
     int64_t until_us;      /* the grant's end */
     int64_t run_id;
     int32_t batch_id;
@@ -552,9 +550,11 @@ typedef struct grant_arg {
 static int cond_done_or_granted(executor_t *st, const void *arg)
 {
     const grant_arg_t *g = arg;
-    if (g->done && g->done(st, g->done_arg))
-        return 1;
-    /* The grant is used up when the clock stopped at its end or at a batch change. */
+    /* Only a used-up grant ends the wait, never @p done seen in a WORLD_STATE
+     * published while the grant runs: which of those arrive before the clock
+     * stops depends on wall time, and a command sent then would start at a
+     * simulated time the machine's speed chose. The grant is used up when the
+     * clock stopped at its end or at a batch change. */
     return !st->world.arm_busy && (st->world.sim_utime >= g->until_us || st->world.run_id != g->run_id ||
                                    st->world.batch_id != g->batch_id);
 }
@@ -575,7 +575,7 @@ static int wait_granting(executor_t *st, cond_fn done, const void *done_arg, dou
         double s = step_s;
         if ((double)(end_us - st->world.sim_utime) / 1e6 < s)
             s = (double)(end_us - st->world.sim_utime) / 1e6;
-        grant_arg_t g = {done, done_arg, grant_time(st, s), st->world.run_id, st->world.batch_id};
+        grant_arg_t g = {grant_time(st, s), st->world.run_id, st->world.batch_id};
         /* A slow machine only makes the grant take longer: while simulated
          * time moves, keep waiting. A grant that moved nothing within
          * --world-timeout was lost: send the same one again (the simulator
@@ -729,8 +729,12 @@ static int idle_for_onions(executor_t *st, int target_batches)
     idle_arg_t a = {max_onion_id(st), st->world.run_id, target_batches};
     int w;
     if (st->lockstep) {
-        /* Up to the batch end: the clock stops there, so one grant does it. */
+        /* Grants of at most half a simulated second, up to the batch end
+         * (the clock stops there): the claim is decided only when a grant is
+         * used up, so this is how late after an onion's arrival it can be. */
         double step = st->batch_time_left > 0 ? st->batch_time_left + 0.01 : 1.0;
+        if (step > 0.5)
+            step = 0.5;
         w = wait_granting(st, cond_claim_possible, &a, step, st->opt.idle_timeout);
     } else {
         w = pump_until(st, cond_claim_possible, &a, st->opt.idle_timeout);
