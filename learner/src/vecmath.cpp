@@ -118,11 +118,17 @@ __attribute__((target("avx2,fma"))) void exp_avx2(const double *x, double *y, in
         __m256d ok = _mm256_and_pd(_mm256_cmp_pd(v, lo, _CMP_GE_OQ), _mm256_cmp_pd(v, hi, _CMP_LE_OQ));
         int mask = _mm256_movemask_pd(ok);
         __m256d r = exp4(v);
-        _mm256_storeu_pd(y + i, r);
-        if (mask != 0xF)
+        if (mask != 0xF) {
+            // From the loaded lanes: in place, x[i + q] is overwritten below.
+            double in[4];
+            _mm256_storeu_pd(in, v);
+            _mm256_storeu_pd(y + i, r);
             for (int q = 0; q < 4; ++q)
                 if (!(mask & (1 << q)))
-                    y[i + q] = std::exp(x[i + q]);
+                    y[i + q] = std::exp(in[q]);
+        } else {
+            _mm256_storeu_pd(y + i, r);
+        }
     }
     if (i < n) {
         double buf[4] = {0, 0, 0, 0};
@@ -145,11 +151,17 @@ __attribute__((target("avx2,fma"))) void log_avx2(const double *x, double *y, in
         __m256d ok = _mm256_and_pd(_mm256_cmp_pd(v, lo, _CMP_GE_OQ), _mm256_cmp_pd(v, hi, _CMP_LE_OQ));
         int mask = _mm256_movemask_pd(ok);
         __m256d r = log4(v);
-        _mm256_storeu_pd(y + i, r);
-        if (mask != 0xF)
+        if (mask != 0xF) {
+            // From the loaded lanes: in place, x[i + q] is overwritten below.
+            double in[4];
+            _mm256_storeu_pd(in, v);
+            _mm256_storeu_pd(y + i, r);
             for (int q = 0; q < 4; ++q)
                 if (!(mask & (1 << q)))
-                    y[i + q] = std::log(x[i + q]);
+                    y[i + q] = std::log(in[q]);
+        } else {
+            _mm256_storeu_pd(y + i, r);
+        }
     }
     if (i < n) {
         double buf[4] = {1, 1, 1, 1};

@@ -128,6 +128,32 @@ TEST(Vecmath, EdgeCasesBehaveLikeGlibc)
     }
 }
 
+// In place (x and y the same array), as the noise-aware likelihood calls it:
+// an out-of-range lane must be computed from its argument, not from the fast
+// path's result already stored over it (exp(-5000) in place once gave inf).
+TEST(Vecmath, InPlaceOutOfRangeLanesBehaveLikeGlibc)
+{
+    IsaGuard guard;
+    const double inf = std::numeric_limits<double>::infinity();
+    const std::vector<double> ex = {-5452.79, 0.0, -1.0, 800.0, -744.0, -2.0, -1e300, 3.0, -709.5};
+    const std::vector<double> lx = {0.0, 1.0, 2.0, -1.0, 4.9e-324, 3.0, inf, 0.5, 1e-310};
+    for (vm::Isa isa : {vm::Isa::kPortable, vm::Isa::kAvx2Fma}) {
+        vm::set_isa_for_testing(isa);
+        std::vector<double> ey = ex, ly = lx;
+        vm::exp(ey.data(), ey.data(), static_cast<int>(ey.size()));
+        vm::log(ly.data(), ly.data(), static_cast<int>(ly.size()));
+        for (size_t i = 0; i < ex.size(); ++i)
+            EXPECT_LE(rel_err(ey[i], std::exp(ex[i])), 4.5e-16) << "exp " << ex[i];
+        for (size_t i = 0; i < lx.size(); ++i) {
+            double want = std::log(lx[i]);
+            if (std::isnan(want))
+                EXPECT_TRUE(std::isnan(ly[i])) << "log " << lx[i];
+            else
+                EXPECT_LE(rel_err(ly[i], want), 4.5e-16) << "log " << lx[i];
+        }
+    }
+}
+
 TEST(Vecmath, CausalPassesAgreeAcrossKernelsAndRepeatBitForBit)
 {
     IsaGuard guard;
