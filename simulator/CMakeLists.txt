@@ -1,6 +1,17 @@
 # memtirl-sim: the ODE workcell simulator (C, with the OctoMap wrapper in C++).
+# One concern per file (docs/simulator.md, "Source layout"); src/sim_internal.h
+# is what they share.
 add_library(memtirl_sim STATIC
+  src/arm.c
+  src/command.c
+  src/config.c
+  src/conveyor.c
+  src/gripper.c
+  src/planner.c
+  src/sensing.c
   src/sim.c
+  src/state.c
+  src/world.c
   src/octomap_c.cpp)
 target_include_directories(memtirl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(memtirl_sim
