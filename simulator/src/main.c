@@ -414,7 +414,18 @@ enum {
     O_MPUB, O_WRITE, O_NOPLAN, O_IDLE_RT, O_HELP, O_KEY, O_NOAUTH, O_MULTI, O_LOCKSTEP
 };
 
-int main(int argc, char **argv)
+/* What the options set besides the app itself. */
+typedef struct run_opts {
+    sim_config_t cfg;
+    double speed, idle_realtime;
+    int lockstep;
+    const char *url, *key_file;
+    int no_auth, multi_host;
+} run_opts_t;
+
+/* Parses the command line into *o and *a; returns -1 to go on, or the exit
+ * code (--help, a bad option or configuration). */
+static int parse_options(int argc, char **argv, app_t *a, run_opts_t *o)
 {
     static const struct option opts[] = {
         {"lcm-url", required_argument, 0, O_URL},
@@ -449,16 +460,10 @@ int main(int argc, char **argv)
         {"no-auth", no_argument, 0, O_NOAUTH},
         {"multi-host", no_argument, 0, O_MULTI},
         {0, 0, 0, 0}};
-    sim_config_t cfg;
-    sim_config_default(&cfg);
-    app_t a;
-    memset(&a, 0, sizeof a);
-    double speed = 1.0, idle_realtime = 0.5;
-    int lockstep = 0;
-    a.map_publish_period = 2.0;
-    const char *url = NULL;
-    const char *key_file = NULL;
-    int no_auth = 0, multi_host = 0;
+    memset(o, 0, sizeof *o);
+    sim_config_default(&o->cfg);
+    o->speed = 1.0, o->idle_realtime = 0.5;
+    a->map_publish_period = 2.0;
     int c, li = -1;
     while ((c = getopt_long(argc, argv, "", opts, &li)) != -1) {
         /* The option as the user wrote it, for the error message. */
@@ -468,37 +473,37 @@ int main(int argc, char **argv)
         const char *v = optarg;
         int bad = 0;
         switch (c) {
-        case O_URL: url = v; break;
-        case O_SEED: bad = mt_opt_uint64(PROG, name, v, 0, INT64_MAX, &cfg.seed); break;
-        case O_SPEED: bad = mt_opt_double(PROG, name, v, 0, 1000, 0, &speed); break;
-        case O_LOCKSTEP: lockstep = 1; break;
-        case O_PAUSED: a.paused = 1; break;
-        case O_IDLE_RT: bad = mt_opt_double(PROG, name, v, 0, 60, 0, &idle_realtime); break;
-        case O_ONIONS: bad = mt_opt_int(PROG, name, v, 1, SIM_MAX_ONIONS_PER_BATCH, &cfg.onions_per_batch); break;
-        case O_RATIO: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &cfg.blemished_ratio); break;
-        case O_WINDOW: bad = mt_opt_double(PROG, name, v, 1, 3600, 0, &cfg.batch_window); break;
-        case O_BATCHES: bad = mt_opt_int(PROG, name, v, 0, 1000000000, &cfg.num_batches); break;
-        case O_BELT: bad = mt_opt_double(PROG, name, v, 0.001, 0.05, 0, &cfg.belt_speed); break;
-        case O_BIN: bad = mt_opt_int(PROG, name, v, 1, SIM_MAX_ONIONS, &cfg.bin_capacity); break;
-        case O_STEP: bad = mt_opt_double(PROG, name, v, 1e-4, 0.01, 0, &cfg.step); break;
-        case O_JSCALE: bad = mt_opt_double(PROG, name, v, 0.1, 5, 0, &cfg.joint_speed_scale); break;
-        case O_CSPEED: bad = mt_opt_double(PROG, name, v, 0.02, 2, 0, &cfg.cartesian_speed); break;
-        case O_BMIN: bad = mt_opt_double(PROG, name, v, 5, 90, 0, &cfg.blemish_min_deg); break;
-        case O_BMAX: bad = mt_opt_double(PROG, name, v, 5, 90, 0, &cfg.blemish_max_deg); break;
-        case O_VCOS: bad = mt_opt_double(PROG, name, v, -1, 1, 0, &cfg.roll_view_cos); break;
-        case O_VMIN: bad = mt_opt_double(PROG, name, v, 0, 1, MT_PARSE_LO_OPEN, &cfg.roll_min_visible); break;
-        case O_MISS: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &cfg.roll_miss_rate); break;
-        case O_FP: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &cfg.roll_false_positive_rate); break;
-        case O_IERR: bad = mt_opt_double(PROG, name, v, 0, 0.5, 0, &cfg.inspect_error_rate); break;
-        case O_RES: bad = mt_opt_double(PROG, name, v, 0.005, 0.1, 0, &cfg.octomap_resolution); break;
-        case O_MPER: bad = mt_opt_double(PROG, name, v, 0.1, 86400, 0, &cfg.octomap_period); break;
-        case O_MPUB: bad = mt_opt_double(PROG, name, v, 0.1, 86400, 0, &a.map_publish_period); break;
-        case O_WRITE: a.octomap_file = v; break;
-        case O_NOPLAN: cfg.plan_with_octomap = 0; break;
+        case O_URL: o->url = v; break;
+        case O_SEED: bad = mt_opt_uint64(PROG, name, v, 0, INT64_MAX, &o->cfg.seed); break;
+        case O_SPEED: bad = mt_opt_double(PROG, name, v, 0, 1000, 0, &o->speed); break;
+        case O_LOCKSTEP: o->lockstep = 1; break;
+        case O_PAUSED: a->paused = 1; break;
+        case O_IDLE_RT: bad = mt_opt_double(PROG, name, v, 0, 60, 0, &o->idle_realtime); break;
+        case O_ONIONS: bad = mt_opt_int(PROG, name, v, 1, SIM_MAX_ONIONS_PER_BATCH, &o->cfg.onions_per_batch); break;
+        case O_RATIO: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &o->cfg.blemished_ratio); break;
+        case O_WINDOW: bad = mt_opt_double(PROG, name, v, 1, 3600, 0, &o->cfg.batch_window); break;
+        case O_BATCHES: bad = mt_opt_int(PROG, name, v, 0, 1000000000, &o->cfg.num_batches); break;
+        case O_BELT: bad = mt_opt_double(PROG, name, v, 0.001, 0.05, 0, &o->cfg.belt_speed); break;
+        case O_BIN: bad = mt_opt_int(PROG, name, v, 1, SIM_MAX_ONIONS, &o->cfg.bin_capacity); break;
+        case O_STEP: bad = mt_opt_double(PROG, name, v, 1e-4, 0.01, 0, &o->cfg.step); break;
+        case O_JSCALE: bad = mt_opt_double(PROG, name, v, 0.1, 5, 0, &o->cfg.joint_speed_scale); break;
+        case O_CSPEED: bad = mt_opt_double(PROG, name, v, 0.02, 2, 0, &o->cfg.cartesian_speed); break;
+        case O_BMIN: bad = mt_opt_double(PROG, name, v, 5, 90, 0, &o->cfg.blemish_min_deg); break;
+        case O_BMAX: bad = mt_opt_double(PROG, name, v, 5, 90, 0, &o->cfg.blemish_max_deg); break;
+        case O_VCOS: bad = mt_opt_double(PROG, name, v, -1, 1, 0, &o->cfg.roll_view_cos); break;
+        case O_VMIN: bad = mt_opt_double(PROG, name, v, 0, 1, MT_PARSE_LO_OPEN, &o->cfg.roll_min_visible); break;
+        case O_MISS: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &o->cfg.roll_miss_rate); break;
+        case O_FP: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &o->cfg.roll_false_positive_rate); break;
+        case O_IERR: bad = mt_opt_double(PROG, name, v, 0, 0.5, 0, &o->cfg.inspect_error_rate); break;
+        case O_RES: bad = mt_opt_double(PROG, name, v, 0.005, 0.1, 0, &o->cfg.octomap_resolution); break;
+        case O_MPER: bad = mt_opt_double(PROG, name, v, 0.1, 86400, 0, &o->cfg.octomap_period); break;
+        case O_MPUB: bad = mt_opt_double(PROG, name, v, 0.1, 86400, 0, &a->map_publish_period); break;
+        case O_WRITE: a->octomap_file = v; break;
+        case O_NOPLAN: o->cfg.plan_with_octomap = 0; break;
         case O_HELP: usage(stdout); return MT_EXIT_OK;
-        case O_KEY: key_file = optarg; break;
-        case O_NOAUTH: no_auth = 1; break;
-        case O_MULTI: multi_host = 1; break;
+        case O_KEY: o->key_file = optarg; break;
+        case O_NOAUTH: o->no_auth = 1; break;
+        case O_MULTI: o->multi_host = 1; break;
         default: usage(stderr); return MT_EXIT_USAGE;
         }
         if (bad)
@@ -509,67 +514,154 @@ int main(int argc, char **argv)
         return MT_EXIT_USAGE;
     }
     char err[160];
-    if (sim_config_validate(&cfg, err, sizeof err) != 0) {
+    if (sim_config_validate(&o->cfg, err, sizeof err) != 0) {
         fprintf(stderr, "memtirl-sim: %s\n", err);
         return MT_EXIT_USAGE;
     }
-    mt_log_init(&a.log, PROG, 1.0);
-    sim_clock_init(&a.clock, lockstep, speed, idle_realtime, cfg.step);
+    return -1;
+}
 
+/* The bus: URL check, authentication, LCM and its bound socket. Returns
+ * MT_EXIT_OK, or an exit code with nothing left open. */
+static int open_bus(app_t *a, const run_opts_t *o)
+{
     char berr[512];
-    if (memtirl_bus_url_check(url, multi_host, berr, sizeof berr) != 0) {
+    if (memtirl_bus_url_check(o->url, o->multi_host, berr, sizeof berr) != 0) {
         fprintf(stderr, "memtirl-sim: %s\n", berr);
         return MT_EXIT_USAGE;
     }
-    a.auth = memtirl_bus_auth_from_options(key_file, no_auth, berr, sizeof berr);
-    if (!a.auth) {
+    a->auth = memtirl_bus_auth_from_options(o->key_file, o->no_auth, berr, sizeof berr);
+    if (!a->auth) {
         fprintf(stderr, "memtirl-sim: %s\n", berr);
         return MT_EXIT_CONFIG;
     }
-    memtirl_bus_auth_set_name(a.auth, "memtirl-sim");
-    if (no_auth)
+    memtirl_bus_auth_set_name(a->auth, "memtirl-sim");
+    if (o->no_auth)
         fprintf(stderr, "memtirl-sim: --no-auth: any process on the bus may command the arm\n");
-    a.lcm = lcm_create(url);
-    if (!a.lcm) {
-        memtirl_bus_auth_destroy(a.auth);
-        fprintf(stderr, "memtirl-sim: cannot create LCM for '%s'\n", url ? url : "(default)");
+    a->lcm = lcm_create(o->url);
+    if (!a->lcm) {
+        memtirl_bus_auth_destroy(a->auth);
+        fprintf(stderr, "memtirl-sim: cannot create LCM for '%s'\n", o->url ? o->url : "(default)");
         return MT_EXIT_UNAVAILABLE;
     }
     /* udpm binds its receive socket only now; a port held by another
      * program's socket would otherwise leave the simulator running deaf. */
-    if (lcm_get_fileno(a.lcm) < 0) {
+    if (lcm_get_fileno(a->lcm) < 0) {
         fprintf(stderr, "memtirl-sim: cannot receive on '%s': LCM could not bind its UDP port\n",
-                url ? url : "(default)");
-        lcm_destroy(a.lcm);
-        memtirl_bus_auth_destroy(a.auth);
+                o->url ? o->url : "(default)");
+        lcm_destroy(a->lcm);
+        memtirl_bus_auth_destroy(a->auth);
         return MT_EXIT_UNAVAILABLE;
     }
+    return MT_EXIT_OK;
+}
+
+/* ODE, the world and the subscriptions, on an open bus. Returns MT_EXIT_OK,
+ * or an exit code with everything (the bus too) closed. */
+static int open_sim(app_t *a, const run_opts_t *o, lcm_subscription_t **sub_cmd, lcm_subscription_t **sub_ctl)
+{
     if (sim_global_init() != 0) {
         fprintf(stderr, "memtirl-sim: ODE initialisation failed\n");
-        lcm_destroy(a.lcm);
-        memtirl_bus_auth_destroy(a.auth);
+        lcm_destroy(a->lcm);
+        memtirl_bus_auth_destroy(a->auth);
         return MT_EXIT_SOFTWARE;
     }
-    a.sim = sim_create(&cfg);
-    if (!a.sim) {
+    a->sim = sim_create(&o->cfg);
+    if (!a->sim) {
         fprintf(stderr, "memtirl-sim: cannot build the simulated world\n");
         sim_global_shutdown();
-        lcm_destroy(a.lcm);
-        memtirl_bus_auth_destroy(a.auth);
+        lcm_destroy(a->lcm);
+        memtirl_bus_auth_destroy(a->auth);
         return MT_EXIT_SOFTWARE;
     }
-    lcm_subscription_t *sub_cmd = memtirl_bus_subscribe(a.auth, a.lcm, "ARM_COMMAND", on_arm_command, &a);
-    lcm_subscription_t *sub_ctl = memtirl_bus_subscribe(a.auth, a.lcm, "SIM_CONTROL", on_sim_control, &a);
-    if (!multi_host && memtirl_bus_local_only(url, &a.local, berr, sizeof berr) != 0) {
+    *sub_cmd = memtirl_bus_subscribe(a->auth, a->lcm, "ARM_COMMAND", on_arm_command, a);
+    *sub_ctl = memtirl_bus_subscribe(a->auth, a->lcm, "SIM_CONTROL", on_sim_control, a);
+    char berr[512];
+    if (!o->multi_host && memtirl_bus_local_only(o->url, &a->local, berr, sizeof berr) != 0) {
         fprintf(stderr, "memtirl-sim: %s\n", berr);
-        sim_destroy(a.sim);
+        sim_destroy(a->sim);
         sim_global_shutdown();
-        lcm_destroy(a.lcm);
-        memtirl_bus_auth_destroy(a.auth);
+        lcm_destroy(a->lcm);
+        memtirl_bus_auth_destroy(a->auth);
         return MT_EXIT_UNAVAILABLE;
     }
+    return MT_EXIT_OK;
+}
 
-    int rc = MT_EXIT_OK;
+/* Publishes what is due (the held WORLD_STATE, the status, the map) and
+ * returns the poll timeout, shortened to the next of those deadlines. */
+static int publish_due(app_t *a, int timeout_ms)
+{
+    double now = mt_monotonic_s();
+    if (a->clock.held) {
+        /* The controller decides on what it saw when the clock stopped. */
+        if (a->ws_stale)
+            publish_world_state(a);
+        else if (now >= a->next_repeat)
+            repeat_world_state(a);
+        const double to_repeat = a->next_repeat - now;
+        if (to_repeat * 1e3 < timeout_ms)
+            timeout_ms = to_repeat <= 0 ? 0 : (int)ceil(to_repeat * 1e3);
+    }
+    now = mt_monotonic_s();
+    if (now >= a->next_status) {
+        publish_status(a, now);
+        a->next_status += 1.0;
+        if (a->next_status < now)
+            a->next_status = now + 1.0;
+    }
+    if (a->map_dirty && now >= a->next_map_pub) {
+        publish_map(a);
+        a->next_map_pub = now + a->map_publish_period;
+    }
+    const double to_status = a->next_status - now;
+    if (to_status * 1e3 < timeout_ms)
+        timeout_ms = to_status <= 0 ? 0 : (int)ceil(to_status * 1e3);
+    return timeout_ms;
+}
+
+/* One turn of the loop: step, publish, wait for LCM or a signal, handle
+ * what arrived. Returns MT_EXIT_OK, or MT_EXIT_OSERR when poll fails. */
+static int loop_turn(app_t *a, int fd)
+{
+    int timeout_ms = sim_clock_advance(&a->clock, a->sim, a->paused, on_step_events, a, on_slip);
+    timeout_ms = publish_due(a, timeout_ms);
+    struct pollfd pfd[2] = {{fd, POLLIN, 0}, {mt_signals_fd(), POLLIN, 0}};
+    const int pr = poll(pfd, 2, timeout_ms);
+    if (pr < 0 && errno != EINTR) {
+        fprintf(stderr, "memtirl-sim: poll: %s\n", strerror(errno));
+        return MT_EXIT_OSERR;
+    }
+    if (pr > 0 && (pfd[0].revents & POLLIN)) {
+        /* Drain what is queued, but bounded so that a flood of commands
+         * cannot starve the simulation. */
+        for (int k = 0; k < 64; ++k) {
+            if (lcm_handle(a->lcm) != 0) {
+                app_error(a, "lcm_handle failed");
+                break;
+            }
+            struct pollfd again = {fd, POLLIN, 0};
+            if (poll(&again, 1, 0) <= 0)
+                break;
+        }
+    }
+    return MT_EXIT_OK;
+}
+
+int main(int argc, char **argv)
+{
+    app_t a;
+    memset(&a, 0, sizeof a);
+    run_opts_t o;
+    int rc = parse_options(argc, argv, &a, &o);
+    if (rc >= 0)
+        return rc;
+    mt_log_init(&a.log, PROG, 1.0);
+    sim_clock_init(&a.clock, o.lockstep, o.speed, o.idle_realtime, o.cfg.step);
+    lcm_subscription_t *sub_cmd = NULL, *sub_ctl = NULL;
+    if ((rc = open_bus(&a, &o)) != MT_EXIT_OK || (rc = open_sim(&a, &o, &sub_cmd, &sub_ctl)) != MT_EXIT_OK)
+        return rc;
+
     if (mt_signals_install() != 0) {
         fprintf(stderr, "memtirl-sim: cannot install signal handlers: %s\n", strerror(errno));
         rc = MT_EXIT_OSERR;
@@ -585,54 +677,8 @@ int main(int argc, char **argv)
     publish_truth(&a);
     publish_world_state(&a);
 
-    while (rc == MT_EXIT_OK && !mt_signals_received()) {
-        int timeout_ms = sim_clock_advance(&a.clock, a.sim, a.paused, on_step_events, &a, on_slip);
-        double now = mt_monotonic_s();
-        if (a.clock.held) {
-            /* The controller decides on what it saw when the clock stopped. */
-            if (a.ws_stale)
-                publish_world_state(&a);
-            else if (now >= a.next_repeat)
-                repeat_world_state(&a);
-            const double to_repeat = a.next_repeat - now;
-            if (to_repeat * 1e3 < timeout_ms)
-                timeout_ms = to_repeat <= 0 ? 0 : (int)ceil(to_repeat * 1e3);
-        }
-        now = mt_monotonic_s();
-        if (now >= a.next_status) {
-            publish_status(&a, now);
-            a.next_status += 1.0;
-            if (a.next_status < now)
-                a.next_status = now + 1.0;
-        }
-        if (a.map_dirty && now >= a.next_map_pub) {
-            publish_map(&a);
-            a.next_map_pub = now + a.map_publish_period;
-        }
-        const double to_status = a.next_status - now;
-        if (to_status * 1e3 < timeout_ms)
-            timeout_ms = to_status <= 0 ? 0 : (int)ceil(to_status * 1e3);
-        struct pollfd pfd[2] = {{fd, POLLIN, 0}, {mt_signals_fd(), POLLIN, 0}};
-        const int pr = poll(pfd, 2, timeout_ms);
-        if (pr < 0 && errno != EINTR) {
-            fprintf(stderr, "memtirl-sim: poll: %s\n", strerror(errno));
-            rc = MT_EXIT_OSERR;
-            break;
-        }
-        if (pr > 0 && (pfd[0].revents & POLLIN)) {
-            /* Drain what is queued, but bounded so that a flood of commands
-             * cannot starve the simulation. */
-            for (int k = 0; k < 64; ++k) {
-                if (lcm_handle(a.lcm) != 0) {
-                    app_error(&a, "lcm_handle failed");
-                    break;
-                }
-                struct pollfd again = {fd, POLLIN, 0};
-                if (poll(&again, 1, 0) <= 0)
-                    break;
-            }
-        }
-    }
+    while (rc == MT_EXIT_OK && !mt_signals_received())
+        rc = loop_turn(&a, fd);
 
     mt_log_flush(&a.log);
     lcm_unsubscribe(a.lcm, sub_ctl);
