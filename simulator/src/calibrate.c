@@ -219,15 +219,20 @@ static void usage(FILE *f)
             MT_EXIT_SEE_README "\n");
 }
 
-int main(int argc, char **argv)
-{
-    int seeds = 10, verbose = 0, which = 3;
-    const char *failures_path = NULL;
-    static long all_n[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
-    int64_t first = 1;
+typedef struct calib_opts {
+    int seeds, verbose, which; /* which: 1 pick-inspect-place, 2 roll-pick-place, 3 both */
+    const char *failures_path;
+    int64_t first;
     sim_config_t cfg;
-    sim_config_default(&cfg);
-    cfg.num_batches = 3;
+} calib_opts_t;
+
+/* Returns -1 to go on, or the exit code (--help, a bad option). */
+static int parse_options(int argc, char **argv, calib_opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->seeds = 10, o->which = 3, o->first = 1;
+    sim_config_default(&o->cfg);
+    o->cfg.num_batches = 3;
     static const struct option opts[] = {{"seeds", required_argument, 0, 's'},
                                          {"first-seed", required_argument, 0, 'f'},
                                          {"batches", required_argument, 0, 'b'},
@@ -243,21 +248,21 @@ int main(int argc, char **argv)
     const char *prog = "memtirl-sim-calibrate";
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
-        case 's': bad = mt_opt_int(prog, "--seeds", optarg, 1, 1000000, &seeds); break;
-        case 'f': bad = mt_opt_int64(prog, "--first-seed", optarg, 0, INT64_MAX - 1000000, &first); break;
-        case 'b': bad = mt_opt_int(prog, "--batches", optarg, 1, 1000000, &cfg.num_batches); break;
-        case 'n': bad = mt_opt_int(prog, "--onions", optarg, 1, SIM_MAX_ONIONS_PER_BATCH, &cfg.onions_per_batch); break;
-        case 'w': bad = mt_opt_double(prog, "--batch-window", optarg, 1, 3600, 0, &cfg.batch_window); break;
-        case 'V': bad = mt_opt_double(prog, "--belt-speed", optarg, 0.001, 0.05, 0, &cfg.belt_speed); break;
+        case 's': bad = mt_opt_int(prog, "--seeds", optarg, 1, 1000000, &o->seeds); break;
+        case 'f': bad = mt_opt_int64(prog, "--first-seed", optarg, 0, INT64_MAX - 1000000, &o->first); break;
+        case 'b': bad = mt_opt_int(prog, "--batches", optarg, 1, 1000000, &o->cfg.num_batches); break;
+        case 'n': bad = mt_opt_int(prog, "--onions", optarg, 1, SIM_MAX_ONIONS_PER_BATCH, &o->cfg.onions_per_batch); break;
+        case 'w': bad = mt_opt_double(prog, "--batch-window", optarg, 1, 3600, 0, &o->cfg.batch_window); break;
+        case 'V': bad = mt_opt_double(prog, "--belt-speed", optarg, 0.001, 0.05, 0, &o->cfg.belt_speed); break;
         case 'B':
-            which = !strcmp(optarg, "pip") ? 1 : !strcmp(optarg, "rpp") ? 2 : !strcmp(optarg, "both") ? 3 : 0;
-            if (!which) {
+            o->which = !strcmp(optarg, "pip") ? 1 : !strcmp(optarg, "rpp") ? 2 : !strcmp(optarg, "both") ? 3 : 0;
+            if (!o->which) {
                 usage(stderr);
                 return MT_EXIT_USAGE;
             }
             break;
-        case 'v': verbose = 1; break;
-        case 'F': failures_path = optarg; break;
+        case 'v': o->verbose = 1; break;
+        case 'F': o->failures_path = optarg; break;
         case 'h': usage(stdout); return MT_EXIT_OK;
         default: usage(stderr); return MT_EXIT_USAGE;
         }
@@ -265,102 +270,123 @@ int main(int argc, char **argv)
             return MT_EXIT_USAGE;
     }
     char err[128];
-    if (sim_config_validate(&cfg, err, sizeof err) != 0) {
+    if (sim_config_validate(&o->cfg, err, sizeof err) != 0) {
         fprintf(stderr, "memtirl-sim-calibrate: %s\n", err);
         return MT_EXIT_USAGE;
     }
+    return -1;
+}
+
+/* Runs behaviour @p b (1 or 2) over the seeds and prints its outcomes;
+ * adds its action statuses to all_n. 0, or MT_EXIT_SOFTWARE. */
+static int run_behaviour(const calib_opts_t *opt, int b, long all_n[][NSTATUS])
+{
+    sim_config_t cfg = opt->cfg;
+    double sum[6] = {0}, sq[6] = {0};
+    double dsum[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
+    int rf[2] = {0, 0}, rn[2] = {0, 0};
+    int dn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
+    long bn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
+    long caught = 0, dropped = 0, slipped = 0, swaps = 0, impossible = 0;
+    memset(bn, 0, sizeof bn);
+    printf("%s, %d batches of %d onions, window %.1f s, belt %.3f m/s\n",
+           b == 1 ? "pick-inspect-place" : "roll-pick-place", cfg.num_batches, cfg.onions_per_batch,
+           cfg.batch_window, cfg.belt_speed);
+    printf("  seed   TP  FP  FN  TN  precision  recall\n");
+    for (int k = 0; k < opt->seeds; ++k) {
+        cfg.seed = (uint64_t)(opt->first + k);
+        driver_t d;
+        memset(&d, 0, sizeof d);
+        d.verbose = opt->verbose;
+        d.sim = sim_create(&cfg);
+        if (!d.sim) {
+            fprintf(stderr, "memtirl-sim-calibrate: cannot create the simulator\n");
+            return MT_EXIT_SOFTWARE;
+        }
+        if (b == 1)
+            pick_inspect_place(&d);
+        else
+            roll_pick_place(&d);
+        const outcome_t o = d.out;
+        const double prec = o.tp + o.fp ? 100.0 * o.tp / (o.tp + o.fp) : 100.0;
+        const double rec = o.tp + o.fn ? 100.0 * o.tp / (o.tp + o.fn) : 0.0;
+        printf("  %4llu  %3d %3d %3d %3d  %8.1f%%  %5.1f%%\n", (unsigned long long)cfg.seed, o.tp,
+               o.fp, o.fn, o.tn, prec, rec);
+        const double v[6] = {o.tp, o.fp, o.fn, o.tn, prec, rec};
+        for (int i = 0; i < 6; ++i)
+            sum[i] += v[i], sq[i] += v[i] * v[i];
+        for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
+            dsum[a] += d.dur_sum[a], dn[a] += d.dur_n[a];
+        for (int q = 0; q < 2; ++q)
+            rf[q] += d.roll_flag[q], rn[q] += d.roll_n[q];
+        const sim_counters_t *sc = sim_counters(d.sim);
+        caught += sc->onions_caught, dropped += sc->onions_dropped, slipped += sc->onions_slipped;
+        swaps += sc->bin_swaps, impossible += sc->onions_impossible;
+        for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
+            for (int k = 0; k < NSTATUS; ++k)
+                bn[a][k] += d.status_n[a][k], all_n[a][k] += d.status_n[a][k];
+        sim_destroy(d.sim);
+    }
+    printf("  mean  ");
+    for (int i = 0; i < 6; ++i)
+        printf(i < 4 ? "%4.1f " : "%8.1f%% ", sum[i] / opt->seeds);
+    printf("\n  sd    ");
+    for (int i = 0; i < 6; ++i) {
+        const double m = sum[i] / opt->seeds;
+        printf(i < 4 ? "%4.1f " : "%8.1f%% ", sqrt(fmax(0.0, sq[i] / opt->seeds - m * m)));
+    }
+    printf("\n  mean action durations (s):");
+    for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
+        if (dn[a])
+            printf(" %s %.2f (n=%d)", action_names[a], dsum[a] / dn[a], dn[a]);
+    printf("\n");
+    if (rn[0] + rn[1])
+        printf("  after a roll: %.1f%% of blemished (n=%d) and %.1f%% of good onions (n=%d) "
+               "predicted blemished\n",
+               rn[1] ? 100.0 * rf[1] / rn[1] : 0.0, rn[1], rn[0] ? 100.0 * rf[0] / rn[0] : 0.0, rn[0]);
+    print_failures(bn, NULL);
+    printf("  onions caught at the belt's end %ld, dropped elsewhere %ld, slipped off the cup %ld; "
+           "bin swaps %ld; in an impossible pose (inside the belt, under the floor) %ld\n",
+           caught, dropped, slipped, swaps, impossible);
+    printf("\n");
+    return 0;
+}
+
+/* Both behaviours' action statuses, and the failure file. 0, or
+ * MT_EXIT_CANTCREAT. */
+static int print_pooled(const calib_opts_t *o, long all_n[][NSTATUS])
+{
+    printf("both behaviours pooled\n");
+    FILE *fo = NULL;
+    if (o->failures_path && !(fo = fopen(o->failures_path, "w"))) {
+        fprintf(stderr, "memtirl-sim-calibrate: cannot write %s\n", o->failures_path);
+        return MT_EXIT_CANTCREAT;
+    }
+    if (fo)
+        fprintf(fo, "# memtirl-sim-calibrate --seeds %d --first-seed %lld --batches %d: action failure-probability tries\n",
+                o->seeds, (long long)o->first, o->cfg.num_batches);
+    print_failures(all_n, fo);
+    if (fo && fclose(fo) != 0) {
+        fprintf(stderr, "memtirl-sim-calibrate: cannot write %s\n", o->failures_path);
+        return MT_EXIT_CANTCREAT;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static long all_n[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
+    calib_opts_t o;
+    int rc = parse_options(argc, argv, &o);
+    if (rc >= 0)
+        return rc;
     if (sim_global_init() != 0)
         return MT_EXIT_SOFTWARE;
-    for (int b = 1; b <= 2; ++b) {
-        if (!(which & b))
-            continue;
-        double sum[6] = {0}, sq[6] = {0};
-        double dsum[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
-        int rf[2] = {0, 0}, rn[2] = {0, 0};
-        int dn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS] = {0};
-        long bn[MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS][NSTATUS];
-        long caught = 0, dropped = 0, slipped = 0, swaps = 0, impossible = 0;
-        memset(bn, 0, sizeof bn);
-        printf("%s, %d batches of %d onions, window %.1f s, belt %.3f m/s\n",
-               b == 1 ? "pick-inspect-place" : "roll-pick-place", cfg.num_batches, cfg.onions_per_batch,
-               cfg.batch_window, cfg.belt_speed);
-        printf("  seed   TP  FP  FN  TN  precision  recall\n");
-        for (int k = 0; k < seeds; ++k) {
-            cfg.seed = (uint64_t)(first + k);
-            driver_t d;
-            memset(&d, 0, sizeof d);
-            d.verbose = verbose;
-            d.sim = sim_create(&cfg);
-            if (!d.sim) {
-                fprintf(stderr, "memtirl-sim-calibrate: cannot create the simulator\n");
-                sim_global_shutdown();
-                return MT_EXIT_SOFTWARE;
-            }
-            if (b == 1)
-                pick_inspect_place(&d);
-            else
-                roll_pick_place(&d);
-            const outcome_t o = d.out;
-            const double prec = o.tp + o.fp ? 100.0 * o.tp / (o.tp + o.fp) : 100.0;
-            const double rec = o.tp + o.fn ? 100.0 * o.tp / (o.tp + o.fn) : 0.0;
-            printf("  %4llu  %3d %3d %3d %3d  %8.1f%%  %5.1f%%\n", (unsigned long long)cfg.seed, o.tp,
-                   o.fp, o.fn, o.tn, prec, rec);
-            const double v[6] = {o.tp, o.fp, o.fn, o.tn, prec, rec};
-            for (int i = 0; i < 6; ++i)
-                sum[i] += v[i], sq[i] += v[i] * v[i];
-            for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
-                dsum[a] += d.dur_sum[a], dn[a] += d.dur_n[a];
-            for (int q = 0; q < 2; ++q)
-                rf[q] += d.roll_flag[q], rn[q] += d.roll_n[q];
-            const sim_counters_t *sc = sim_counters(d.sim);
-            caught += sc->onions_caught, dropped += sc->onions_dropped, slipped += sc->onions_slipped;
-            swaps += sc->bin_swaps, impossible += sc->onions_impossible;
-            for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
-                for (int k = 0; k < NSTATUS; ++k)
-                    bn[a][k] += d.status_n[a][k], all_n[a][k] += d.status_n[a][k];
-            sim_destroy(d.sim);
-        }
-        printf("  mean  ");
-        for (int i = 0; i < 6; ++i)
-            printf(i < 4 ? "%4.1f " : "%8.1f%% ", sum[i] / seeds);
-        printf("\n  sd    ");
-        for (int i = 0; i < 6; ++i) {
-            const double m = sum[i] / seeds;
-            printf(i < 4 ? "%4.1f " : "%8.1f%% ", sqrt(fmax(0.0, sq[i] / seeds - m * m)));
-        }
-        printf("\n  mean action durations (s):");
-        for (int a = 0; a < MEMTIRL_ARM_COMMAND_T_NUM_ACTIONS; ++a)
-            if (dn[a])
-                printf(" %s %.2f (n=%d)", action_names[a], dsum[a] / dn[a], dn[a]);
-        printf("\n");
-        if (rn[0] + rn[1])
-            printf("  after a roll: %.1f%% of blemished (n=%d) and %.1f%% of good onions (n=%d) "
-                   "predicted blemished\n",
-                   rn[1] ? 100.0 * rf[1] / rn[1] : 0.0, rn[1], rn[0] ? 100.0 * rf[0] / rn[0] : 0.0, rn[0]);
-        print_failures(bn, NULL);
-        printf("  onions caught at the belt's end %ld, dropped elsewhere %ld, slipped off the cup %ld; "
-               "bin swaps %ld; in an impossible pose (inside the belt, under the floor) %ld\n",
-               caught, dropped, slipped, swaps, impossible);
-        printf("\n");
-    }
-    if (which == 3) {
-        printf("both behaviours pooled\n");
-        FILE *fo = NULL;
-        if (failures_path && !(fo = fopen(failures_path, "w"))) {
-            fprintf(stderr, "memtirl-sim-calibrate: cannot write %s\n", failures_path);
-            sim_global_shutdown();
-            return MT_EXIT_CANTCREAT;
-        }
-        if (fo)
-            fprintf(fo, "# memtirl-sim-calibrate --seeds %d --first-seed %lld --batches %d: action failure-probability tries\n",
-                    seeds, (long long)first, cfg.num_batches);
-        print_failures(all_n, fo);
-        if (fo && fclose(fo) != 0) {
-            fprintf(stderr, "memtirl-sim-calibrate: cannot write %s\n", failures_path);
-            sim_global_shutdown();
-            return MT_EXIT_CANTCREAT;
-        }
-    }
+    for (int b = 1; b <= 2 && rc < 0; ++b)
+        if ((o.which & b) && run_behaviour(&o, b, all_n) != 0)
+            rc = MT_EXIT_SOFTWARE;
+    if (rc < 0 && o.which == 3 && print_pooled(&o, all_n) != 0)
+        rc = MT_EXIT_CANTCREAT;
     sim_global_shutdown();
-    return 0;
+    return rc < 0 ? 0 : rc;
 }
