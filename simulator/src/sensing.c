@@ -4,8 +4,6 @@
  * and false positives), and the close inspection camera that samples the
  * cap while the gripper turns the onion in front of it.
  */
-#include <stdlib.h>
-
 #include "sim_internal.h"
 
 /* ---- overhead depth camera and the workspace map ------------------------ */
@@ -93,9 +91,9 @@ int sim_write_octomap_file(const sim_t *s, const char *path)
     return sim_octomap_write_file(s->map, path);
 }
 
-/* Share of onion o's blemish cap whose outward normal makes cos >= view_cos
- * with the direction to a camera at cam. */
-static double cap_visible(const onion_t *o, const double cam[3], double view_cos)
+/* Bit i set when cap point i of onion o has an outward normal making
+ * cos >= view_cos with the direction to a camera at cam (CAP_POINTS <= 64). */
+static uint64_t cap_seen_mask(const onion_t *o, const double cam[3], double view_cos)
 {
     const dReal *p = dBodyGetPosition(o->body);
     const dReal *R = dBodyGetRotation(o->body); /* row-major 3x4 */
@@ -107,29 +105,25 @@ static double cap_visible(const onion_t *o, const double cam[3], double view_cos
     const double vb[3] = {R[0] * v[0] + R[4] * v[1] + R[8] * v[2],
                           R[1] * v[0] + R[5] * v[1] + R[9] * v[2],
                           R[2] * v[0] + R[6] * v[1] + R[10] * v[2]};
-    int seen = 0;
-    for (int i = 0; i < CAP_POINTS; ++i)
-        if (o->cap_pts[i][0] * vb[0] + o->cap_pts[i][1] * vb[1] + o->cap_pts[i][2] * vb[2] >= view_cos)
-            seen++;
-    return (double)seen / CAP_POINTS;
-}
-
-static uint64_t cap_seen_mask(const onion_t *o, const double cam[3], double view_cos)
-{
-    const dReal *p = dBodyGetPosition(o->body);
-    const dReal *R = dBodyGetRotation(o->body);
-    double v[3] = {cam[0] - p[0], cam[1] - p[1], cam[2] - p[2]};
-    const double L = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    for (int k = 0; k < 3; ++k)
-        v[k] /= L;
-    const double vb[3] = {R[0] * v[0] + R[4] * v[1] + R[8] * v[2],
-                          R[1] * v[0] + R[5] * v[1] + R[9] * v[2],
-                          R[2] * v[0] + R[6] * v[1] + R[10] * v[2]};
     uint64_t m = 0;
     for (int i = 0; i < CAP_POINTS; ++i)
         if (o->cap_pts[i][0] * vb[0] + o->cap_pts[i][1] * vb[1] + o->cap_pts[i][2] * vb[2] >= view_cos)
             m |= (uint64_t)1 << i;
     return m;
+}
+
+static int mask_count(uint64_t m)
+{
+    int n = 0;
+    for (int i = 0; i < CAP_POINTS; ++i)
+        n += (int)((m >> i) & 1u);
+    return n;
+}
+
+/* Share of onion o's blemish cap that a camera at cam sees. */
+static double cap_visible(const onion_t *o, const double cam[3], double view_cos)
+{
+    return (double)mask_count(cap_seen_mask(o, cam, view_cos)) / CAP_POINTS;
 }
 
 /* The overhead camera after a roll: every onion on the belt not already
@@ -204,9 +198,7 @@ int sense_inspect(sim_t *s, onion_t *o, const char **why)
         *why = "onion gone";
         return MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE;
     }
-    int seen = 0;
-    for (int i = 0; i < CAP_POINTS; ++i)
-        seen += (int)((s->seen_mask >> i) & 1u);
+    const int seen = mask_count(s->seen_mask);
     const int geom = o->blemished && (double)seen / CAP_POINTS >= s->cfg.roll_min_visible;
     const int wrong = om_rng_uniform(&s->rng) < s->cfg.inspect_error_rate;
     const int blem = geom ^ wrong;
