@@ -5,7 +5,9 @@ target_include_directories(memtirl_executor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(memtirl_executor PUBLIC memtirl_domain memtirl_lcmtypes_c memtirl_lcmtypes_wire m
                                        PRIVATE memtirl_msgfile)
 
-add_executable(memtirl-executor src/main.c)
+# The daemon, one file per concern; src/daemon.h is their private header.
+add_executable(memtirl-executor src/main.c src/options.c src/handlers.c src/bus_loop.c src/step.c
+                                src/record.c src/mode_collect.c src/mode_evaluate.c)
 target_link_libraries(memtirl-executor PRIVATE memtirl_proc memtirl_executor memtirl_bus)
 
 if(MEMTIRL_BUILD_TESTS)
