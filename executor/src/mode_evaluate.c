@@ -21,6 +21,37 @@ static void print_double(double v)
         printf(" %7.1f", v);
 }
 
+/* SORT_OUTCOME of behaviour @p bi and its row of the table. */
+static void publish_outcome(executor_t *st, int bi, int64_t steps)
+{
+    const ex_behaviour_t *b = &st->model.behaviours[bi];
+    const ex_outcome_t *o = &st->outcome;
+    memtirl_sort_outcome_t so;
+    memset(&so, 0, sizeof so);
+    so.utime = mt_wall_us();
+    so.seq = st->outcome_seq++;
+    so.model_id = st->model.model_id;
+    so.behaviour = bi;
+    so.behaviour_name = (char *)b->name;
+    so.batches = o->batches;
+    so.tp = o->tp;
+    so.fp = o->fp;
+    so.fn = o->fn;
+    so.tn = o->tn;
+    so.precision = ex_outcome_precision(o);
+    so.recall = ex_outcome_recall(o);
+    so.onions_seen = o->onions_seen;
+    so.failed_actions = o->failed_actions;
+    so.pick_place_cycles = o->pick_place_cycles;
+    memtirl_sort_outcome_t_publish_signed(st->auth, st->lcm, "SORT_OUTCOME", &so);
+    printf("%-24s %3d %3d %3d %3d", b->name, o->tp, o->fp, o->fn, o->tn);
+    print_double(so.precision);
+    print_double(so.recall);
+    printf(" %6d %6d %6d %6" PRId64 "\n", o->onions_seen, o->failed_actions,
+           o->pick_place_cycles, steps);
+    fflush(stdout);
+}
+
 int exd_run_evaluate(executor_t *st)
 {
     int interruptions = 0;
@@ -68,31 +99,7 @@ int exd_run_evaluate(executor_t *st)
         if (mt_signals_received())
             break;
         exd_finish_demo(st);
-        const ex_outcome_t *o = &st->outcome;
-        memtirl_sort_outcome_t so;
-        memset(&so, 0, sizeof so);
-        so.utime = mt_wall_us();
-        so.seq = st->outcome_seq++;
-        so.model_id = st->model.model_id;
-        so.behaviour = bi;
-        so.behaviour_name = (char *)b->name;
-        so.batches = o->batches;
-        so.tp = o->tp;
-        so.fp = o->fp;
-        so.fn = o->fn;
-        so.tn = o->tn;
-        so.precision = ex_outcome_precision(o);
-        so.recall = ex_outcome_recall(o);
-        so.onions_seen = o->onions_seen;
-        so.failed_actions = o->failed_actions;
-        so.pick_place_cycles = o->pick_place_cycles;
-        memtirl_sort_outcome_t_publish_signed(st->auth, st->lcm, "SORT_OUTCOME", &so);
-        printf("%-24s %3d %3d %3d %3d", b->name, o->tp, o->fp, o->fn, o->tn);
-        print_double(so.precision);
-        print_double(so.recall);
-        printf(" %6d %6d %6d %6" PRId64 "\n", o->onions_seen, o->failed_actions,
-               o->pick_place_cycles, st->steps - steps0);
-        fflush(stdout);
+        publish_outcome(st, bi, st->steps - steps0);
     }
     if (interruptions)
         printf("# simulator interruptions: %d\n", interruptions);
