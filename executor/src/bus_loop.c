@@ -145,7 +145,8 @@ int exd_wait_for_sim(executor_t *st, double timeout_s)
 
 /* ---------------------------------------------------------------- commands */
 
-static void send_control(executor_t *st, int8_t command, int64_t seed, double speed)
+/* One SIM_CONTROL; the fields a command does not use stay 0. */
+static void send_control_full(executor_t *st, int8_t command, int64_t seed, double speed, int64_t until_us)
 {
     memtirl_sim_control_t c;
     memset(&c, 0, sizeof c);
@@ -154,24 +155,24 @@ static void send_control(executor_t *st, int8_t command, int64_t seed, double sp
     c.command = command;
     c.seed = seed;
     c.speed = speed;
+    c.until_sim_utime = until_us;
     memtirl_sim_control_t_publish_signed(st->auth, st->lcm, "SIM_CONTROL", &c);
+}
+
+static void send_control(executor_t *st, int8_t command, int64_t seed, double speed)
+{
+    send_control_full(st, command, seed, speed, 0);
+}
+
+static void send_step(executor_t *st, int64_t until_us)
+{
+    send_control_full(st, MEMTIRL_SIM_CONTROL_T_COMMAND_STEP, 0, 0.0, until_us);
 }
 
 /* Lockstep: lets the simulator's idle clock run @p seconds of simulated time
  * past the latest world (it stops earlier at a batch change). Returns the
  * simulated time granted up to, or -1 when the simulator runs in real time
  * and time passes by itself. */
-static void send_step(executor_t *st, int64_t until_us)
-{
-    memtirl_sim_control_t c;
-    memset(&c, 0, sizeof c);
-    c.utime = mt_wall_us();
-    c.seq = st->control_seq++;
-    c.command = MEMTIRL_SIM_CONTROL_T_COMMAND_STEP;
-    c.until_sim_utime = until_us;
-    memtirl_sim_control_t_publish_signed(st->auth, st->lcm, "SIM_CONTROL", &c);
-}
-
 static int64_t grant_time(executor_t *st, double seconds)
 {
     if (!st->lockstep)

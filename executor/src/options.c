@@ -82,7 +82,7 @@ void exd_usage(FILE *f)
 "  --sim-timeout S        wall seconds without WORLD_STATE before the simulator is\n"
 "                         considered lost (default 3)\n"
 "  --startup-timeout S    wall seconds to wait for the simulator at start (default 30)\n"
-"  --exd_recover-timeout S    wall seconds to wait for a lost simulator (default 60)\n"
+"  --recover-timeout S    wall seconds to wait for a lost simulator (default 60)\n"
 "  --model-timeout S      wall seconds to wait for a LEARNED_MODEL (default 60)\n"
 "  --idle-timeout S       seconds to wait for an onion to claim (default 120): simulated\n"
 "                         seconds against a simulator in lockstep, else wall seconds\n"
@@ -113,7 +113,7 @@ MEMTIRL_BUS_OPTIONS_HELP
 "      --startup-timeout\n"
 "  78  the --experts file is invalid or lacks a behaviour of the model; no bus\n"
 "      key given, or the key file was refused (docs/security.md)\n"
-"  79  the simulator was lost beyond --exd_recover-timeout, did not answer a reset, or\n"
+"  79  the simulator was lost beyond --recover-timeout, did not answer a reset, or\n"
 "      was interrupted more than --max-interruptions times\n"
 MT_EXIT_SEE_README "\n");
 }
@@ -141,7 +141,7 @@ int exd_parse_options(int argc, char **argv, options_t *o)
         {"world-timeout", required_argument, NULL, O_WORLD_TO},
         {"sim-timeout", required_argument, NULL, O_SIM_TO},
         {"startup-timeout", required_argument, NULL, O_STARTUP_TO},
-        {"exd_recover-timeout", required_argument, NULL, O_RECOVER_TO},
+        {"recover-timeout", required_argument, NULL, O_RECOVER_TO},
         {"model-timeout", required_argument, NULL, O_MODEL_TO},
         {"idle-timeout", required_argument, NULL, O_IDLE_TO},
         {"max-interruptions", required_argument, NULL, O_MAX_INT},
