@@ -4,7 +4,8 @@ add_executable(memtirl-solve memtirl_solve.cpp)
 target_link_libraries(memtirl-solve PRIVATE memtirl_learner memtirl_proc)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/memtirl_experiment.cpp)
-  add_executable(memtirl-experiment memtirl_experiment.cpp experiment.cpp figure.cpp)
+  add_executable(memtirl-experiment memtirl_experiment.cpp experiment.cpp figure.cpp
+    results.cpp partial.cpp)
   target_include_directories(memtirl-experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(memtirl-experiment PRIVATE memtirl_learner memtirl_proc Threads::Threads)
   target_compile_definitions(memtirl-experiment PRIVATE
@@ -29,4 +30,8 @@ if(MEMTIRL_BUILD_TESTS)
       test $(wc -l < $d/ile.csv) -eq 9; grep -q memtirl $d/summary.txt; grep -q maxent $d/stdout; \
       grep -q 'title .ME-MTIRL.' $d/ile.gp; grep -q 'title .maxent.' $d/evd.gp; test $(grep -c '^[0-9]' $d/ile.dat) -eq 4")
   set_tests_properties(memtirl_experiment_small PROPERTIES LABELS unit)
+  # --shard I/N + --merge = the unsharded sweep, byte for byte apart from timings.
+  add_test(NAME memtirl_experiment_shard
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/shard_test.sh $<TARGET_FILE:memtirl-experiment>)
+  set_tests_properties(memtirl_experiment_shard PROPERTIES LABELS unit TIMEOUT 120)
 endif()

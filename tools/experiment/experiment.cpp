@@ -215,10 +215,15 @@ std::vector<Run> run_experiment(const TabularMdp &mdp, const Config &cfg,
         int n, seed;
     };
     std::vector<Job> jobs;
+    std::vector<int> job_index;
+    int index = 0;
     for (const std::string &m : cfg.methods)
         for (int n : cfg.sizes)
-            for (int s = 1; s <= cfg.seeds; ++s)
-                jobs.push_back({m, n, s});
+            for (int s = 1; s <= cfg.seeds; ++s, ++index)
+                if (index % cfg.shard_count == cfg.shard_index) {
+                    jobs.push_back({m, n, s});
+                    job_index.push_back(index);
+                }
     out.resize(jobs.size());
     // Biggest runs first so the pool ends together.
     std::vector<size_t> order(jobs.size());
@@ -235,6 +240,7 @@ std::vector<Run> run_experiment(const TabularMdp &mdp, const Config &cfg,
                 return;
             const Job &j = jobs[order[k]];
             Run r = one_run(mdp, cfg, truth_of(j.seed), j.method, j.n, j.seed);
+            r.job = job_index[order[k]];
             std::lock_guard<std::mutex> lock(mu);
             out[order[k]] = r;
             ++done;

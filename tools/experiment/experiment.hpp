@@ -42,9 +42,14 @@ struct Config {
     int threads = 2;
     int max_clusters = 6;
     std::map<std::string, std::map<std::string, double>> params; ///< per method
+    /** Run only the jobs whose index (order method, n, seed) is shard_index
+     *  modulo shard_count; every job's seeds depend only on (method, n, seed). */
+    int shard_index = 0;
+    int shard_count = 1;
 };
 
 struct Run {
+    int job = 0; ///< index in the order method, n, seed of the whole (unsharded) sweep
     std::string method;
     int n = 0;
     int seed = 0;
@@ -69,8 +74,8 @@ uint64_t demo_seed(int n, int seed);
 /** The true behaviours of a seed (cfg.experts, an instance, or drawn). */
 std::vector<learner::Behaviour> truth_for_seed(const Config &cfg, int num_features, int seed);
 
-/** Runs every (method, n, seed) on cfg.threads threads; results come back in
- *  the order method, n, seed whatever the scheduling. progress(done, total,
+/** Runs every (method, n, seed) of cfg's shard on cfg.threads threads;
+ *  results come back in the order method, n, seed whatever the scheduling. progress(done, total,
  *  last) is called under a lock after each run. */
 std::vector<Run> run_experiment(const learner::TabularMdp &mdp, const Config &cfg,
                                 const std::function<void(int, int, const Run &)> &progress);

@@ -22,6 +22,7 @@
 
 #include "experiment.hpp"
 #include "figure.hpp"
+#include "results.hpp"
 
 extern "C" {
 #include "memtirl/onion_mdp.h"
@@ -82,6 +83,16 @@ void usage(FILE *out)
         "  --no-plot          skip gnuplot (the .dat and .gp files are still written)\n"
         "  --plot-axis A      y axis of the figures: linear (default) or symlog (asinh: linear\n"
         "                     near 0, logarithmic far from it); 0 is always drawn as 0\n"
+        "  --shard I/N        run only slice I of N of the sweep (0 <= I < N): the runs whose index\n"
+        "                     in the order method, N, seed is I modulo N; every run's seeds depend\n"
+        "                     only on (method, N, seed), so the slices together are the whole sweep.\n"
+        "                     Writes only DIR/partial.txt (all numbers at full precision)\n"
+        "  --merge PARTIAL... combine the partials of all N shards of one sweep (partial.txt files or\n"
+        "                     the folders holding them, in any order) into the outputs below in\n"
+        "                     --out: the same bytes as one unsharded run except the seconds and\n"
+        "                     cpu_seconds columns and the summary's wall time (the shards' sum);\n"
+        "                     only --out and --no-plot go with it. A missing, repeated or foreign\n"
+        "                     shard (other options or problem) is refused (65)\n"
         "  -h, --help         this text\n"
         "\n"
         "outputs in DIR (docs/memtirl.md, section 5):\n"
@@ -101,8 +112,9 @@ void usage(FILE *out)
         "\n"
         "A progress line goes to stderr. Errors in input files name the file and line.\n"
         "exit codes: 0 success; 64 bad command line (also an unknown --expert model); 65 an input\n"
-        "file is malformed or does not fit the MDP (--mdp, --demos, --instances and its files);\n"
-        "66 an input file cannot be read; 70 the MDP could not be built, or a run failed (its\n"
+        "file is malformed or does not fit the MDP (--mdp, --demos, --instances and its files), or\n"
+        "the partials of --merge do not make one whole sweep; 66 an input file (or a partial)\n"
+        "cannot be read; 70 the MDP could not be built, or a run failed (its\n"
         "error is in ile_detail.csv); 73 the output folder or a file in it cannot be created; 74\n"
         "writing the outputs failed; 78 the --experts file is invalid.\n"
         MT_EXIT_SEE_README "\n",
@@ -149,24 +161,32 @@ bool make_dir(const std::string &path)
     return true;
 }
 
-struct Stat {
-    double mean = 0, std = 0;
-};
-
-Stat summarize(const std::vector<double> &x)
+/** --merge: the outputs of an unsharded run from the partials of all shards. */
+int merge_main(const std::vector<std::string> &partials, const std::string &out_dir, bool plot, bool other_options)
 {
-    Stat s;
-    if (x.empty())
-        return s;
-    for (double v : x)
-        s.mean += v;
-    s.mean /= x.size();
-    if (x.size() > 1) {
-        for (double v : x)
-            s.std += (v - s.mean) * (v - s.mean);
-        s.std = std::sqrt(s.std / (x.size() - 1));
+    if (other_options) {
+        std::fprintf(stderr, "memtirl-experiment: --merge takes only --out and --no-plot (the sweep's options "
+                             "are in the partials)\n");
+        return MT_EXIT_USAGE;
     }
-    return s;
+    if (partials.empty()) {
+        std::fprintf(stderr, "memtirl-experiment: --merge needs the partials of the shards (see --help)\n");
+        return MT_EXIT_USAGE;
+    }
+    SweepInfo info;
+    std::vector<Run> runs;
+    std::string err;
+    int rc = merge_partials(partials, info, runs, err);
+    if (rc != MT_EXIT_OK) {
+        std::fprintf(stderr, "memtirl-experiment: --merge: %s\n", err.c_str());
+        return rc;
+    }
+    info.plot = info.plot && plot;
+    if (!make_dir(out_dir)) {
+        std::fprintf(stderr, "memtirl-experiment: cannot create %s: %s\n", out_dir.c_str(), std::strerror(errno));
+        return MT_EXIT_CANTCREAT;
+    }
+    return write_results(out_dir, info, runs);
 }
 
 } // namespace
@@ -179,6 +199,7 @@ int main(int argc, char **argv)
     std::string experts_path, out_dir = "experiment-out", start_name = "conveyor-empty-list";
     std::string mdp_path, expert_spec, demos_path, instances_path, failures_path;
     std::string plot_axis = "linear";
+    bool merge = false, other_options = false;
     bool experts_given = false, plot = true, start_given = false, steps_given = false, sizes_given = false;
     static const struct option longopts[] = {
         {"experts", required_argument, nullptr, 'e'}, {"methods", required_argument, nullptr, 'm'},
@@ -191,6 +212,7 @@ int main(int argc, char **argv)
         {"demos", required_argument, nullptr, 'd'},   {"instances", required_argument, nullptr, 'I'},
         {"failure-probs", required_argument, nullptr, 'F'},
         {"random-experts", required_argument, nullptr, 'R'}, {"save-demos", required_argument, nullptr, 'W'},
+        {"shard", required_argument, nullptr, 'Z'},   {"merge", no_argument, nullptr, 'G'},
         {nullptr, 0, nullptr, 0}};
     int c;
     auto bad = [](const char *what) {
@@ -198,7 +220,19 @@ int main(int argc, char **argv)
         return int(MT_EXIT_USAGE);
     };
     while ((c = getopt_long(argc, argv, "h", longopts, nullptr)) != -1) {
+        other_options = other_options || (c != 'o' && c != 'P' && c != 'G' && c != 'h');
         switch (c) {
+        case 'Z': {
+            std::vector<std::string> in = split(optarg, '/');
+            if (in.size() != 2 || !parse_int(in[0], 0, 1000000, cfg.shard_index) ||
+                !parse_int(in[1], 1, 1000000, cfg.shard_count) || cfg.shard_index >= cfg.shard_count) {
+                std::fprintf(stderr, "memtirl-experiment: --shard needs I/N with integers 0 <= I < N (got '%s')\n",
+                             optarg);
+                return MT_EXIT_USAGE;
+            }
+            break;
+        }
+        case 'G': merge = true; break;
         case 'e': experts_path = optarg; experts_given = true; break;
         case 'm':
             cfg.methods = split(optarg, ',');
@@ -263,6 +297,8 @@ int main(int argc, char **argv)
         default: usage(stderr); return MT_EXIT_USAGE;
         }
     }
+    if (merge)
+        return merge_main(std::vector<std::string>(argv + optind, argv + argc), out_dir, plot, other_options);
     if (optind < argc) {
         std::fprintf(stderr, "memtirl-experiment: unexpected argument '%s'\n", argv[optind]);
         return MT_EXIT_USAGE;
@@ -450,120 +486,32 @@ int main(int argc, char **argv)
     double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr, "\n");
 
-    int failures = 0;
-    const std::string csv = out_dir + "/ile.csv", detail = out_dir + "/ile_detail.csv";
-    FILE *f = std::fopen(csv.c_str(), "w");
-    FILE *g = std::fopen(detail.c_str(), "w");
-    if (!f || !g) {
-        std::fprintf(stderr, "memtirl-experiment: cannot write %s: %s\n", out_dir.c_str(), std::strerror(errno));
+    SweepInfo info;
+    info.methods = cfg.methods;
+    info.sizes = cfg.sizes;
+    info.seeds = cfg.seeds;
+    info.steps = cfg.steps;
+    info.behaviours = static_cast<int>(cfg.experts.size());
+    info.start_name = start_name;
+    info.plot_axis = plot_axis;
+    info.plot = plot;
+    info.threads = cfg.threads;
+    info.wall = wall;
+    if (cfg.shard_count == 1)
+        return write_results(out_dir, info, runs);
+    std::string err;
+    if (!write_partial(out_dir, info, cfg, sweep_fingerprint(*mdp, cfg, start_name, expert_spec), runs, err)) {
+        std::fprintf(stderr, "memtirl-experiment: %s\n", err.c_str());
         return MT_EXIT_CANTCREAT;
     }
-    std::fprintf(f, "method,n_demos,seed,ile,ile_pct,clusters,ari,seconds\n");
-    std::fprintf(g, "method,n_demos,seed,ile,ile_pct,ile_all,ile_all_pct,ile_start,ile_states,clusters,ari,seconds,"
-                    "iterations,objective,evd,matched_ile,matched_ile_pct,matched_evd,nmi,fscore,behaviours,cpu_seconds,"
-                    "error\n");
-    for (const Run &r : runs) {
+    int failed = 0;
+    for (const Run &r : runs)
         if (!r.ok) {
-            ++failures;
-            std::fprintf(stderr, "memtirl-experiment: %s N=%d seed=%d failed: %s\n", r.method.c_str(), r.n,
-                         r.seed, r.error.c_str());
-            std::fprintf(f, "%s,%d,%d,nan,nan,0,nan,%.6f\n", r.method.c_str(), r.n, r.seed, r.seconds);
-            std::string err = r.error;
-            std::replace(err.begin(), err.end(), ',', ';');
-            std::replace(err.begin(), err.end(), '"', '\'');
-            std::fprintf(g, "%s,%d,%d,nan,nan,nan,nan,nan,0,0,nan,%.6f,0,nan,nan,nan,nan,nan,nan,nan,0,%.6f,\"%s\"\n",
-                         r.method.c_str(), r.n, r.seed, r.seconds, r.cpu_seconds, err.c_str());
-            continue;
+            ++failed;
+            std::fprintf(stderr, "memtirl-experiment: %s N=%d seed=%d failed: %s\n", r.method.c_str(), r.n, r.seed,
+                         r.error.c_str());
         }
-        std::fprintf(f, "%s,%d,%d,%.10g,%.10g,%d,%.10g,%.6f\n", r.method.c_str(), r.n, r.seed, r.ile, r.ile_pct,
-                     r.clusters, r.ari, r.seconds);
-        std::fprintf(g, "%s,%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%.10g,%.6f,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.6f,\n",
-                     r.method.c_str(), r.n, r.seed, r.ile, r.ile_pct, r.ile_all, r.ile_all_pct, r.ile_start,
-                     r.ile_states, r.clusters, r.ari, r.seconds, r.iterations, r.objective, r.evd, r.matched_ile,
-                     r.matched_ile_pct, r.matched_evd, r.nmi, r.fscore, r.behaviours, r.cpu_seconds);
-    }
-    bool write_ok = std::fclose(f) == 0;
-    write_ok = std::fclose(g) == 0 && write_ok;
-
-    // Summary table.
-    const int B = static_cast<int>(cfg.experts.size());
-    std::ostringstream tab;
-    char line[512];
-    std::snprintf(line, sizeof line, "%-8s %5s %23s %19s %13s %9s %15s %9s %19s %19s %13s %13s\n", "method", "N",
-                  "ILE mean +- std", "ILE% mean +- std", "clusters", "=B runs", "ARI mean +- std", "seconds",
-                  "EVD mean +- std", "matched ILE", "NMI", "F-score");
-    tab << line;
-    std::vector<memtirl::figure::Series> ile_fig, evd_fig;
-    for (const std::string &m : cfg.methods) {
-        ile_fig.push_back({memtirl::figure::paper_name(m), {}, {}, {}, {}});
-        evd_fig.push_back(ile_fig.back());
-        for (int n : cfg.sizes) {
-            std::vector<double> ile, pct, cl, ari, sec, evd, mile, nmi, fs;
-            int right = 0;
-            for (const Run &r : runs)
-                if (r.ok && r.method == m && r.n == n) {
-                    evd.push_back(r.evd);
-                    mile.push_back(r.matched_ile);
-                    nmi.push_back(r.nmi);
-                    fs.push_back(r.fscore);
-                    ile.push_back(r.ile);
-                    pct.push_back(r.ile_pct);
-                    cl.push_back(r.clusters);
-                    ari.push_back(r.ari);
-                    sec.push_back(r.seconds);
-                    right += r.clusters == B;
-                }
-            Stat si = summarize(ile), sp = summarize(pct), sc = summarize(cl), sa = summarize(ari), ss = summarize(sec);
-            Stat se = summarize(evd), sm = summarize(mile), sn = summarize(nmi), sf = summarize(fs);
-            std::snprintf(line, sizeof line,
-                          "%-8s %5d %11.4g +- %-8.3g %8.3g +- %-8.3g %5.2f +- %-4.2f %4d/%-4zu %6.3f +- %-5.3f %9.3f "
-                          "%8.3g +- %-8.3g %8.3g +- %-8.3g %5.3f+-%-5.3f %5.3f+-%-5.3f\n",
-                          m.c_str(), n, si.mean, si.std, sp.mean, sp.std, sc.mean, sc.std, right, ile.size(),
-                          sa.mean, sa.std, ss.mean, se.mean, se.std, sm.mean, sm.std, sn.mean, sn.std, sf.mean, sf.std);
-            tab << line;
-            if (!ile.empty())
-                for (auto [fig, st] : {std::pair{&ile_fig.back(), si}, std::pair{&evd_fig.back(), se}}) {
-                    fig->x.push_back(n);
-                    fig->y.push_back(st.mean);
-                    fig->lo.push_back(st.mean - st.std);
-                    fig->hi.push_back(st.mean + st.std);
-                }
-        }
-    }
-    std::snprintf(line, sizeof line, "%d behaviours, %d seeds, %d steps, start %s; wall time %.1f s on %d threads\n",
-                  B, cfg.seeds, cfg.steps, start_name.c_str(), wall, cfg.threads);
-    tab << line;
-    std::fputs(tab.str().c_str(), stdout);
-    FILE *sf = std::fopen((out_dir + "/summary.txt").c_str(), "w");
-    if (!sf) {
-        std::fprintf(stderr, "memtirl-experiment: cannot write the summary files in %s\n", out_dir.c_str());
-        return MT_EXIT_CANTCREAT;
-    }
-    std::fputs(tab.str().c_str(), sf);
-    write_ok = std::fclose(sf) == 0 && write_ok;
-    if (!write_ok) {
-        std::fprintf(stderr, "memtirl-experiment: writing the outputs failed\n");
-        return MT_EXIT_IOERR;
-    }
-    char title[160];
-    std::snprintf(title, sizeof title, "%%s vs number of demonstrations (mean +- std over %d seeds)", cfg.seeds);
-    for (auto [base, what, fig] : {std::tuple{"ile", "ILE", &ile_fig}, std::tuple{"evd", "EVD", &evd_fig}}) {
-        memtirl::figure::Spec spec;
-        char t[200];
-        std::snprintf(t, sizeof t, title, what);
-        spec.title = t;
-        spec.xlabel = "number of demonstrations";
-        spec.ylabel = what;
-        spec.y_axis = plot_axis;
-        std::string ferr;
-        if (!memtirl::figure::write(out_dir, base, spec, *fig, plot, ferr)) {
-            std::fprintf(stderr, "memtirl-experiment: %s\n", ferr.c_str());
-            if (ferr.rfind("cannot write", 0) == 0)
-                return MT_EXIT_CANTCREAT;
-        } else if (plot) {
-            std::fprintf(stderr, "memtirl-experiment: wrote %s/%s.png and %s.pdf\n", out_dir.c_str(), base, base);
-        }
-    }
-    std::fprintf(stderr, "memtirl-experiment: wrote %s and %s\n", csv.c_str(), detail.c_str());
-    return failures ? MT_EXIT_SOFTWARE : MT_EXIT_OK;
+    std::fprintf(stderr, "memtirl-experiment: wrote %s/partial.txt (shard %d/%d: %zu runs, %d failed)\n",
+                 out_dir.c_str(), cfg.shard_index, cfg.shard_count, runs.size(), failed);
+    return failed ? MT_EXIT_SOFTWARE : MT_EXIT_OK;
 }
