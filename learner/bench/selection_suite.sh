@@ -12,7 +12,11 @@
 # boltzmann:5 boltzmann:20"], THREADS [2], GRID [1] (also the 3-expert GridWorld
 # protocol of Choi & Kim: 8x8, slip 0.3, 5 of 16 weights, 2 x 40 steps per
 # expert, 10 instances; run first), ONION [1], SUMMARY_ONLY [0] (1: only
-# rebuild OUT/summary.md from the runs already in OUT).
+# rebuild OUT/summary.md from the runs already in OUT), SHARD [""] (I/N: run
+# only slice I of N of every run set, memtirl-experiment --shard, into
+# <set>/shard-I/partial.txt, and write no summary; run the N slices anywhere
+# into copies of OUT, gather them in one OUT), MERGE [0] (1: merge every
+# <set>/shard-*/ into <set>, then write the summary; runs nothing else).
 # Writes OUT/<suite>/<label>/ile_detail.csv per run set and OUT/summary.md:
 # per cell and method the runs with the right number of clusters, the median
 # and mean EVD, the median ARI, the mean F-score and the median matched ILE
@@ -27,12 +31,23 @@ EXPERTS=${EXPERTS:-"hard eps:0.1 eps:0.2 boltzmann:5 boltzmann:20"}
 THREADS=${THREADS:-2}
 GRID=${GRID:-1}
 ONION=${ONION:-1}
+SHARD=${SHARD:-}
+MERGE=${MERGE:-0}
+if [ "$MERGE" = 1 ]; then
+    SUMMARY_ONLY=1
+fi
 mkdir -p "$OUT"
 
 run() { # dir, then memtirl-experiment arguments
     d=$1
     shift
     mkdir -p "$d"
+    if [ -n "$SHARD" ]; then
+        "$BIN/memtirl-experiment" "$@" --seeds "$SEEDS" --threads "$THREADS" --no-plot --shard "$SHARD" \
+            --out "$d/shard-${SHARD%/*}" > "$d.shard-${SHARD%/*}.log" 2>&1 \
+            || { echo "selection_suite: failed, see $d.shard-${SHARD%/*}.log" >&2; exit 1; }
+        return 0
+    fi
     "$BIN/memtirl-experiment" "$@" --seeds "$SEEDS" --threads "$THREADS" --no-plot --out "$d" \
         > "$d.log" 2>&1 || { echo "selection_suite: failed, see $d.log" >&2; exit 1; }
 }
@@ -61,6 +76,19 @@ if [ "$ONION" = 1 ]; then
         done
     done
 fi
+fi
+
+if [ -n "$SHARD" ]; then
+    echo "selection_suite: shard $SHARD written; gather all shards in $OUT and run MERGE=1 for the summary"
+    exit 0
+fi
+if [ "$MERGE" = 1 ]; then
+    for p in "$OUT"/*/*/*/shard-0; do
+        [ -d "$p" ] || continue
+        d=${p%/shard-0}
+        "$BIN/memtirl-experiment" --merge --out "$d" "$d"/shard-* > "$d.merge.log" 2>&1 \
+            || { echo "selection_suite: merge failed, see $d.merge.log" >&2; exit 1; }
+    done
 fi
 
 # One line per (suite, expert, steps, N, method): medians over seeds.
