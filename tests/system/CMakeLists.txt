@@ -28,5 +28,12 @@ add_test(NAME system.forged_messages_take_no_action
                  ${CMAKE_BINARY_DIR} 7674)
 set_tests_properties(system.forged_messages_take_no_action PROPERTIES LABELS integration TIMEOUT 180)
 
+# A fleet: two cells and a learner in three network namespaces (tools/fleet.sh;
+# needs root, else skipped).
+add_test(NAME system.fleet_two_cells
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_two_cells.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(system.fleet_two_cells PROPERTIES LABELS integration TIMEOUT 180 SKIP_RETURN_CODE 77
+                     RUN_SERIAL TRUE)
+
 # The build's bus key for every test above (common/bus).
 memtirl_bus_test_env()
