@@ -132,14 +132,15 @@ static void usage(FILE *f)
             "  -h, --help       this text\n\n"
             "channels: RELAY_STATUS (relay_status_t, 1 Hz, on both buses); the --up and --down ones.\n"
             "exit codes:\n"
-            "  0    stopped by SIGINT/SIGTERM after a clean run (130, 143 as below)\n"
+            "  0    --help\n"
             "  64   bad command line (unknown option, missing URL or name, a channel named\n"
             "       twice or in both directions, a ttl above 0 without --multi-host)\n"
             "  69   LCM could not be created or its UDP port bound, or the local-only filter\n"
             "       could not be attached\n"
+            "  71   signal handlers could not be installed\n"
             "  74   receiving from LCM failed\n"
             "  78   no bus key given, or the key file was refused (docs/security.md)\n"
-            "  130, 143  interrupted by SIGINT, SIGTERM\n"
+            "  130, 143  stopped by SIGINT, SIGTERM (the relay's normal end)\n"
             MT_EXIT_SEE_README "\n",
             MAX_NAME, MAX_CHANNELS, MAX_CHANNELS);
 }
