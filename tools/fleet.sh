@@ -25,6 +25,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cells=2
 episodes=16
+steps=50
 method=memtirl
 build="$here/build"
 out=""
@@ -46,6 +47,8 @@ options (a value may also be given as --option=VALUE):
   --cells K        work cells, 1..16 (default $cells); cell k demonstrates
                    behaviour (k-1) mod B of --experts
   --episodes N     demonstrations per cell, 1..100000 (default $episodes)
+  --steps T        MDP steps per demonstration and the learner's horizon, 4..1000
+                   (default $steps)
   --method M       learning method (default $method)
   --batches B      evaluation batches per behaviour and cell, 1..1000 (default $batches)
   --no-evaluate    stop after learning and the per-cell view
@@ -70,6 +73,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --cells) cells="$(value "$@")"; shift 2 ;;
     --episodes) episodes="$(value "$@")"; shift 2 ;;
+    --steps) steps="$(value "$@")"; shift 2 ;;
     --method) method="$(value "$@")"; shift 2 ;;
     --batches) batches="$(value "$@")"; shift 2 ;;
     --no-evaluate) evaluate=0; shift ;;
@@ -83,6 +87,7 @@ done
 in_range() { [[ "$1" =~ ^[0-9]{1,6}$ ]] && [ "$1" -ge "$2" ] && [ "$1" -le "$3" ]; }
 in_range "$cells" 1 16 || usage_error "--cells: '$cells' is not an integer in 1..16"
 in_range "$episodes" 1 100000 || usage_error "--episodes: '$episodes' is not an integer in 1..100000"
+in_range "$steps" 4 1000 || usage_error "--steps: '$steps' is not an integer in 4..1000"
 in_range "$batches" 1 1000 || usage_error "--batches: '$batches' is not an integer in 1..1000"
 case "$method" in memtirl|emmlirl|dpmbirl|maxent) ;; *) usage_error "--method: unknown method '$method'" ;; esac
 [ -r "$experts" ] || { echo "fleet: --experts '$experts' cannot be read" >&2; exit 66; }
@@ -160,7 +165,7 @@ wait_for() { # NAMESPACE URL TIMEOUT CHANNEL [--multi-host]
 say "run folder $out; $cells cell(s) in namespaces $tag-c1..c$cells, learner in $L"
 say "cell bus $cell_url (each cell its own), fleet bus $fleet_url over bridge 10.231.0.0/24"
 start learner "$L" "$bin/memtirl-learner" --lcm-url "$fleet_url" --multi-host --store "$out/store" \
-  --experts "$experts" --evaluate-labels
+  --experts "$experts" --evaluate-labels --steps "$steps"
 wait_for "$L" "$fleet_url" 20 LEARNER_STATUS --multi-host || { alive_or_die learner "${PIDS[-1]}"; say "no LEARNER_STATUS"; exit 79; }
 
 names=()
@@ -189,7 +194,7 @@ done
 t0=$(date +%s.%N)
 for k in $(seq 1 "$cells"); do
   start "expert$k" "$tag-c$k" "$bin/memtirl-executor" --lcm-url "$cell_url" --mode expert \
-    --model "$out/cell$k.model" --experts "$experts" --episodes "$episodes" --seed "$((1000 + k))" \
+    --model "$out/cell$k.model" --experts "$experts" --episodes "$episodes" --steps "$steps" --seed "$((1000 + k))" \
     --demo-id-base "$((k * 1000000000 + 1))"
   EXEC+=("${PIDS[-1]}")
 done

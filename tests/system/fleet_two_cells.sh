@@ -27,7 +27,7 @@ set -e
 [ "$rc_ttl" = 64 ] || fail "fleet ttl=1 without --multi-host: exit $rc_ttl, expected 64"
 
 set +e
-bash "$src/tools/fleet.sh" --build "$build" --cells 2 --episodes 3 --no-evaluate --out "$tmp/run" > "$tmp/out" 2>&1
+bash "$src/tools/fleet.sh" --build "$build" --cells 2 --episodes 3 --steps 25 --no-evaluate --out "$tmp/run" > "$tmp/out" 2>&1
 rc=$?
 set -e
 if [ "$rc" = 69 ]; then
