@@ -26,6 +26,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cells=2
 episodes=16
 steps=50
+cut=""
 method=memtirl
 build="$here/build"
 out=""
@@ -52,6 +53,10 @@ options (a value may also be given as --option=VALUE):
   --method M       learning method (default $method)
   --batches B      evaluation batches per behaviour and cell, 1..1000 (default $batches)
   --no-evaluate    stop after learning and the per-cell view
+  --cut K:AFTER:FOR  take cell K's link down AFTER seconds into the demonstrations
+                   for FOR seconds (integers), then up again: the cell keeps
+                   running on its own bus; what it published meanwhile is lost and
+                   shown as the cell's gap (published - held) in the per-cell view
   --experts FILE   expert behaviours (default config/experts.ini)
   --build DIR      build folder holding bin/ (default build/)
   --out DIR        run folder (default out/fleet-<date>): logs, key, store, model,
@@ -77,6 +82,7 @@ while [ $# -gt 0 ]; do
     --method) method="$(value "$@")"; shift 2 ;;
     --batches) batches="$(value "$@")"; shift 2 ;;
     --no-evaluate) evaluate=0; shift ;;
+    --cut) cut="$(value "$@")"; shift 2 ;;
     --experts) experts="$(value "$@")"; shift 2 ;;
     --build) build="$(value "$@")"; shift 2 ;;
     --out) out="$(value "$@")"; shift 2 ;;
@@ -88,6 +94,12 @@ in_range() { [[ "$1" =~ ^[0-9]{1,6}$ ]] && [ "$1" -ge "$2" ] && [ "$1" -le "$3" 
 in_range "$cells" 1 16 || usage_error "--cells: '$cells' is not an integer in 1..16"
 in_range "$episodes" 1 100000 || usage_error "--episodes: '$episodes' is not an integer in 1..100000"
 in_range "$steps" 4 1000 || usage_error "--steps: '$steps' is not an integer in 4..1000"
+if [ -n "$cut" ]; then
+  IFS=: read -r cut_cell cut_after cut_for <<< "$cut"
+  in_range "${cut_cell:-x}" 1 "$cells" && in_range "${cut_after:-x}" 0 100000 && in_range "${cut_for:-x}" 1 100000 \
+    && [ "$cut" = "$cut_cell:$cut_after:$cut_for" ] \
+    || usage_error "--cut: '$cut' is not K:AFTER:FOR with K a cell (1..$cells) and whole seconds"
+fi
 in_range "$batches" 1 1000 || usage_error "--batches: '$batches' is not an integer in 1..1000"
 case "$method" in memtirl|emmlirl|dpmbirl|maxent) ;; *) usage_error "--method: unknown method '$method'" ;; esac
 [ -r "$experts" ] || { echo "fleet: --experts '$experts' cannot be read" >&2; exit 66; }
@@ -139,6 +151,9 @@ for k in $(seq 1 "$cells"); do
   ip link add "v$tag$k" netns "$L" type veth peer name eth0 netns "$ns"
   inL ip link set "v$tag$k" master br0 up
   ip netns exec "$ns" ip link set lo up
+  # The cell's own group stays on lo, so the cell runs on whatever its uplink does.
+  ip netns exec "$ns" ip link set lo multicast on
+  ip netns exec "$ns" ip route add 239.255.76.67/32 dev lo
   ip netns exec "$ns" ip addr add "10.231.0.$((10 + k))/24" dev eth0
   ip netns exec "$ns" ip link set eth0 up
   ip netns exec "$ns" ip route add 224.0.0.0/4 dev eth0
@@ -198,19 +213,30 @@ for k in $(seq 1 "$cells"); do
     --demo-id-base "$((k * 1000000000 + 1))"
   EXEC+=("${PIDS[-1]}")
 done
+if [ -n "$cut" ]; then
+  ( sleep "$cut_after"; ip netns exec "$tag-c$cut_cell" ip link set eth0 down
+    echo "fleet: cell $cut_cell: link down at $(date +%T)"; sleep "$cut_for"
+    ip netns exec "$tag-c$cut_cell" ip link set eth0 up
+    echo "fleet: cell $cut_cell: link up at $(date +%T)" ) &
+  PIDS+=("$!")
+  cut_pid=$!
+fi
 for k in $(seq 1 "$cells"); do
   wait "${EXEC[$((k - 1))]}" || { say "cell $k's executor failed"; tail -5 "$out/logs/expert$k.log" >&2; exit 79; }
 done
 t1=$(date +%s.%N)
+[ -z "$cut" ] || wait "$cut_pid" || true
 published=0
+per_cell=""
 for k in $(seq 1 "$cells"); do
   # The executor's last line: "steps S, commands C, demonstrations D, ...".
   n=$(sed -n 's/^memtirl-executor: steps .*, demonstrations \([0-9]*\),.*/\1/p' "$out/logs/expert$k.log" | tail -1)
   published=$((published + ${n:-0}))
+  per_cell="$per_cell${per_cell:+,}${n:-0}"
 done
 # Held by the learner: what its status counts once everything has arrived.
 held=0
-for _ in $(seq 1 20); do
+for _ in $(seq 1 "$([ -n "$cut" ] && echo 6 || echo 20)"); do
   held=$(inL "$bin/memtirl" status --lcm-url "$fleet_url" --multi-host 2> /dev/null \
            | sed -n 's/.*demonstrations held \([0-9]*\).*/\1/p;T;q')
   [ "${held:-0}" -ge "$published" ] && break
@@ -238,13 +264,14 @@ ids=$(printf '%s' "$json" | grep -o '"demo_ids":\[[^]]*\]' | tr -dc '0-9,\n' | t
 asg=$(printf '%s' "$json" | grep -o '"assignment":\[[^]]*\]' | tr -dc '0-9,\n' | tr ',' '\n')
 nb=$(printf '%s' "$json" | grep -o '"num_behaviours":[0-9]*' | grep -o '[0-9]*$')
 [ -n "$ids" ] && [ -n "$nb" ] || { say "cannot read the learned model's assignment (see $out/logs/decode.log)"; exit 79; }
-paste -d' ' <(printf '%s\n' "$ids") <(printf '%s\n' "$asg") | awk -v cells="$cells" -v nb="$nb" '
+paste -d' ' <(printf '%s\n' "$ids") <(printf '%s\n' "$asg") | awk -v cells="$cells" -v nb="$nb" -v pub="$per_cell" '
+  BEGIN { split(pub, published, ",") }
   { c = int($1 / 1000000000); n[c, $2]++; tot[c]++ }
   END {
-    printf "| cell | demonstrations |"; for (b = 0; b < nb; b++) printf " behaviour-%d |", b; print ""
-    printf "|---|---|"; for (b = 0; b < nb; b++) printf "---|"; print ""
+    printf "| cell | published | held (gap) |"; for (b = 0; b < nb; b++) printf " behaviour-%d |", b; print ""
+    printf "|---|---|---|"; for (b = 0; b < nb; b++) printf "---|"; print ""
     for (c = 1; c <= cells; c++) {
-      printf "| cell%d | %d |", c, tot[c]; for (b = 0; b < nb; b++) printf " %d |", n[c, b] + 0; print ""
+      printf "| cell%d | %d | %d (%d) |", c, published[c], tot[c], published[c] - tot[c]; for (b = 0; b < nb; b++) printf " %d |", n[c, b] + 0; print ""
     }
   }' > "$out/fleet.txt"
 say "one model, $nb learned behaviour(s); per cell, the demonstrations assigned to each:"

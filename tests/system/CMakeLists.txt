@@ -34,6 +34,10 @@ add_test(NAME system.fleet_two_cells
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_two_cells.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(system.fleet_two_cells PROPERTIES LABELS integration TIMEOUT 180 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)
+add_test(NAME system.fleet_link_cut
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_link_cut.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(system.fleet_link_cut PROPERTIES LABELS integration TIMEOUT 180 SKIP_RETURN_CODE 77
+                     RUN_SERIAL TRUE)
 add_test(NAME system.relay_signed_only
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/relay_signed_only.sh ${CMAKE_BINARY_DIR} 7803)
 set_tests_properties(system.relay_signed_only PROPERTIES LABELS integration TIMEOUT 60)

@@ -40,8 +40,8 @@ grep -q 'cells published 6 demonstrations.*the learner holds 6$' "$tmp/out" \
     || fail "the learner does not hold the 6 demonstrations the two cells published"
 grep -q 'one model, 2 learned behaviour(s)' "$tmp/out" || fail "the model does not have 2 behaviours"
 # Each cell's 3 demonstrations in one behaviour, the two cells in different ones.
-c1=$(awk -F'|' '$2 ~ /cell1/ { for (i = 4; i < NF; i++) if ($i + 0 == 3) print i }' "$tmp/run/fleet.txt")
-c2=$(awk -F'|' '$2 ~ /cell2/ { for (i = 4; i < NF; i++) if ($i + 0 == 3) print i }' "$tmp/run/fleet.txt")
+c1=$(awk -F'|' '$2 ~ /cell1/ { for (i = 5; i < NF; i++) if ($i + 0 == 3) print i }' "$tmp/run/fleet.txt")
+c2=$(awk -F'|' '$2 ~ /cell2/ { for (i = 5; i < NF; i++) if ($i + 0 == 3) print i }' "$tmp/run/fleet.txt")
 [ -n "$c1" ] && [ -n "$c2" ] && [ "$c1" != "$c2" ] \
     || fail "the cells' demonstrations are not one behaviour per cell: $(cat "$tmp/run/fleet.txt")"
 # The relays forwarded (their final line), and no namespace of the run is left.
