@@ -352,8 +352,9 @@ static void segment_reference(sim_t *s, const seg_t *g, double tau)
         for (int k = 0; k < 3; ++k)
             s->pref[k] = s->seg_p0[k] + f * (p1[k] - s->seg_p0[k]);
         s->rollref = s->seg_roll0 + f * g->droll;
-    } else if (s->iseg > 0 && s->segs[s->iseg - 1].track && s->held < 0) {
-        /* Closing the fingers: stay over the onion the belt carries on. */
+    } else if (s->iseg > 0 && ((s->segs[s->iseg - 1].track && s->held < 0) ||
+                               s->segs[s->iseg - 1].track == TRACK_BELT)) {
+        /* Sealing on, or releasing onto, the moving belt: move with it. */
         double pg[3];
         plan_goal(s, &s->segs[s->iseg - 1], pg);
         memcpy(s->pref, pg, sizeof pg);
@@ -397,7 +398,7 @@ void command_step(sim_t *s, double qnext[NJ])
         return;
     }
     seg_t *g = &s->segs[s->iseg];
-    if (g->track && s->held < 0) {
+    if ((g->track == TRACK_ONION || g->track == TRACK_ONION_Z) && s->held < 0) {
         const onion_t *tgt = find_onion(s, s->cmd_target);
         if (!tgt || !on_conveyor(tgt)) {
             command_fail(s, MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE, "onion left the belt during the approach");

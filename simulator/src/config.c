@@ -25,6 +25,7 @@ void sim_config_default(sim_config_t *c)
     c->roll_miss_rate = 0.05;
     c->roll_false_positive_rate = 0.33;
     c->inspect_error_rate = 0.02;
+    c->pick_position_sigma = 0.006;
     c->octomap_resolution = 0.01;
     c->octomap_period = 5.0;
     c->plan_with_octomap = 1;
@@ -61,6 +62,8 @@ int sim_config_validate(const sim_config_t *c, char *err, size_t n)
     CHECK(c->roll_false_positive_rate >= 0 && c->roll_false_positive_rate <= 1,
           "roll false-positive rate must be in [0, 1]");
     CHECK(c->inspect_error_rate >= 0 && c->inspect_error_rate <= 0.5, "inspect error rate must be in [0, 0.5]");
+    CHECK(c->pick_position_sigma >= 0 && c->pick_position_sigma <= 0.02,
+          "pick position sigma must be in [0, 0.02] m");
     CHECK(c->octomap_resolution >= 0.005 && c->octomap_resolution <= 0.1,
           "octomap resolution must be in [0.005, 0.1] m");
     CHECK(c->octomap_period >= 0.1, "octomap period must be >= 0.1 s");

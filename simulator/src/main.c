@@ -373,6 +373,9 @@ static void usage(FILE *f)
             "  --roll-miss-rate P         a visible blemish is missed, [0, 1] (default %.2f)\n"
             "  --roll-false-positive-rate P  dirt/shadow read as a blemish, per roll, [0, 1] (default %.2f)\n"
             "  --inspect-error-rate P     close inspection answers wrongly, [0, 0.5] (default %.2f)\n"
+            "  --pick-position-sigma M    std. dev. (m, per horizontal axis) of the depth camera's\n"
+            "                             estimate of the onion centre a pick aims at, [0, 0.02]\n"
+            "                             (default %.3f)\n"
             "  --octomap-resolution R     leaf size of the workspace map, m, [0.005, 0.1] (default %.3f)\n"
             "  --octomap-period S         simulated seconds between map rebuilds, [0.1, 86400] (default %.1f)\n"
             "  --octomap-publish-period S wall seconds between WORKSPACE_OCTOMAP messages, [0.1, 86400]\n"
@@ -405,12 +408,12 @@ static void usage(FILE *f)
             (unsigned long long)d.seed, SIM_MAX_ONIONS_PER_BATCH, d.onions_per_batch, d.blemished_ratio,
             d.batch_window, d.belt_speed, d.bin_capacity, d.step, d.joint_speed_scale, d.cartesian_speed, d.blemish_min_deg,
             d.blemish_max_deg, d.roll_view_cos, d.roll_min_visible, d.roll_miss_rate,
-            d.roll_false_positive_rate, d.inspect_error_rate, d.octomap_resolution, d.octomap_period);
+            d.roll_false_positive_rate, d.inspect_error_rate, d.pick_position_sigma, d.octomap_resolution, d.octomap_period);
 }
 
 enum {
     O_URL = 256, O_SEED, O_SPEED, O_PAUSED, O_ONIONS, O_RATIO, O_WINDOW, O_BATCHES, O_BELT, O_BIN, O_STEP,
-    O_JSCALE, O_CSPEED, O_BMIN, O_BMAX, O_VCOS, O_VMIN, O_MISS, O_FP, O_IERR, O_RES, O_MPER,
+    O_JSCALE, O_CSPEED, O_BMIN, O_BMAX, O_VCOS, O_VMIN, O_MISS, O_FP, O_IERR, O_PSIG, O_RES, O_MPER,
     O_MPUB, O_WRITE, O_NOPLAN, O_IDLE_RT, O_HELP, O_KEY, O_NOAUTH, O_MULTI, O_LOCKSTEP
 };
 
@@ -448,6 +451,7 @@ static int parse_options(int argc, char **argv, app_t *a, run_opts_t *o)
         {"roll-miss-rate", required_argument, 0, O_MISS},
         {"roll-false-positive-rate", required_argument, 0, O_FP},
         {"inspect-error-rate", required_argument, 0, O_IERR},
+        {"pick-position-sigma", required_argument, 0, O_PSIG},
         {"octomap-resolution", required_argument, 0, O_RES},
         {"octomap-period", required_argument, 0, O_MPER},
         {"octomap-publish-period", required_argument, 0, O_MPUB},
@@ -495,6 +499,7 @@ static int parse_options(int argc, char **argv, app_t *a, run_opts_t *o)
         case O_MISS: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &o->cfg.roll_miss_rate); break;
         case O_FP: bad = mt_opt_double(PROG, name, v, 0, 1, 0, &o->cfg.roll_false_positive_rate); break;
         case O_IERR: bad = mt_opt_double(PROG, name, v, 0, 0.5, 0, &o->cfg.inspect_error_rate); break;
+        case O_PSIG: bad = mt_opt_double(PROG, name, v, 0, 0.02, 0, &o->cfg.pick_position_sigma); break;
         case O_RES: bad = mt_opt_double(PROG, name, v, 0.005, 0.1, 0, &o->cfg.octomap_resolution); break;
         case O_MPER: bad = mt_opt_double(PROG, name, v, 0.1, 86400, 0, &o->cfg.octomap_period); break;
         case O_MPUB: bad = mt_opt_double(PROG, name, v, 0.1, 86400, 0, &a->map_publish_period); break;

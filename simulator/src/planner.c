@@ -77,9 +77,12 @@ static void plan_transit(sim_t *s, const double from[3], const double to[3], int
     const double zh = transit_height(s, from, to, held);
     if (from[2] < zh - 1e-3)
         plan_move(s, from[0], from[1], zh, 0);
-    if (track) {
-        plan_move(s, track_off[0], track_off[1], zh, 2); /* 2: absolute z */
-        plan_move(s, track_off[0], track_off[1], track_off[2], 1);
+    if (track == TRACK_ONION) {
+        plan_move(s, track_off[0], track_off[1], zh, TRACK_ONION_Z);
+        plan_move(s, track_off[0], track_off[1], track_off[2], TRACK_ONION);
+    } else if (track == TRACK_BELT) {
+        plan_move(s, to[0], to[1], zh, TRACK_BELT);
+        plan_move(s, to[0], to[1], to[2], TRACK_BELT);
     } else {
         plan_move(s, to[0], to[1], zh, 0);
         if (fabs(to[2] - zh) > 1e-3)
@@ -90,13 +93,15 @@ static void plan_transit(sim_t *s, const double from[3], const double to[3], int
 void plan_goal(const sim_t *s, const seg_t *g, double out[3])
 {
     memcpy(out, g->goal, sizeof g->goal);
-    if (g->track) {
+    if (g->track == TRACK_BELT) {
+        out[0] += s->cfg.belt_speed * (s->t - s->belt_t0);
+    } else if (g->track) {
         const onion_t *o = find_onion(s, s->cmd_target);
         if (o && o->alive) {
             const dReal *p = dBodyGetPosition(o->body);
             out[0] = p[0] + g->goal[0];
             out[1] = p[1] + g->goal[1];
-            out[2] = g->track == 2 ? g->goal[2] : p[2] + g->goal[2];
+            out[2] = g->track == TRACK_ONION_Z ? g->goal[2] : p[2] + g->goal[2];
         }
     }
 }
@@ -162,22 +167,29 @@ int plan_pickable_soon(const sim_t *s, const onion_t *o)
     return plan_onion_reachable(o) && ahead < SIM_BELT_X_MAX - SIM_ONION_RADIUS && plan_reachable(g);
 }
 
-/* Free now and when the arm gets there (4 s of belt travel later). */
-static int place_spot_free(const sim_t *s, double x, double y, int32_t self)
+/* The distance from (x, y) to the nearest other onion on the belt (-1 off
+ * the usable belt). The place back moves with the belt (TRACK_BELT), so a
+ * distance measured now holds until the release. */
+static double place_spot_clearance(const sim_t *s, double x, double y, int32_t self)
 {
-    if (x > SIM_BELT_X_MAX - 0.1 || x < SIM_BELT_X_MIN + 0.05 || fabs(y) > SIM_BELT_HALF_WIDTH - 0.04)
-        return 0;
+    if (x > SIM_BELT_X_MAX - PLACE_END_MARGIN || x < SIM_BELT_X_MIN + 0.05 || fabs(y) > SIM_BELT_HALF_WIDTH - 0.04)
+        return -1;
+    double d = 1e9;
     for (int i = 0; i < s->nonions; ++i) {
         const onion_t *o = &s->onions[i];
         if (o->id == self || !on_conveyor(o))
             continue;
         const dReal *p = dBodyGetPosition(o->body);
-        const double later = p[0] + 4.0 * s->cfg.belt_speed;
-        if (hypot(p[0] - x, p[1] - y) < 2 * SIM_ONION_RADIUS + 0.02 ||
-            hypot(later - x, p[1] - y) < 2 * SIM_ONION_RADIUS + 0.02)
-            return 0;
+        d = fmin(d, hypot(p[0] - x, p[1] - y));
     }
-    return 1;
+    return d;
+}
+
+/* A normal deviate (Box-Muller; u1 in (0, 1]). */
+static double gauss(om_rng_t *r)
+{
+    const double u1 = 1.0 - om_rng_uniform(r), u2 = om_rng_uniform(r);
+    return sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
 }
 
 int plan_pick(sim_t *s, onion_t *o)
@@ -185,16 +197,19 @@ int plan_pick(sim_t *s, onion_t *o)
     double from[3];
     current_pref(s, from);
     const dReal *p = dBodyGetPosition(o->body);
-    const double off[3] = {0, 0, grasp_offset()};
+    /* The cup aims at the depth camera's estimate of the onion's centre,
+     * off by a few mm: off-centre it seals weaker or not at all. */
+    const double sg = s->cfg.pick_position_sigma;
+    const double ex = sg > 0 ? sg * gauss(&s->pick_rng) : 0.0, ey = sg > 0 ? sg * gauss(&s->pick_rng) : 0.0;
+    const double off[3] = {ex, ey, grasp_offset()};
     const double above[3] = {p[0], p[1], p[2] + grasp_offset()};
     plan_clear(s);
-    plan_transit(s, from, above, 0, 1, off);
+    plan_transit(s, from, above, 0, TRACK_ONION, off);
     plan_dwell(s, 0.25, EV_GRASP);
     double home[3], lift[3] = {p[0], p[1], 0};
     pose_home(home);
     lift[2] = transit_height(s, above, home, 1);
-    plan_move(s, p[0], p[1], lift[2], 1 + 1); /* straight up above the grasp spot */
-    s->segs[s->nsegs - 1].track = 0;
+    plan_move(s, p[0], p[1], lift[2], TRACK_NONE); /* straight up above the grasp spot */
     /* The lift must not track an onion we already hold: goal set at start. */
     s->segs[s->nsegs - 1].goal[0] = NAN;
     plan_transit(s, lift, home, 1, 0, NULL);
@@ -273,22 +288,28 @@ int plan_place(sim_t *s, const onion_t *held)
     double from[3], to[3];
     current_pref(s, from);
     /* Back where it was picked, carried on by the belt since, but
-     * never past 10 cm before the belt's end. */
+     * planned no nearer the belt's end than PLACE_END_MARGIN. */
     double x = fmin(held->pick_xy[0] + s->cfg.belt_speed * (s->t - held->pick_time),
-                    SIM_BELT_X_MAX - 0.1);
+                    SIM_BELT_X_MAX - PLACE_END_MARGIN);
     double y = held->pick_xy[1];
-    const double cand[5][2] = {{0, 0}, {-0.08, 0}, {0.08, 0}, {0, -2 * y}, {-0.16, 0}};
-    int ok = 0;
-    for (int c = 0; c < 5 && !ok; ++c)
-        if (place_spot_free(s, x + cand[c][0], y + cand[c][1], held->id)) {
-            x += cand[c][0], y += cand[c][1];
-            ok = 1;
-        }
+    /* The nearest free spot: this row or the other, then further upstream
+     * (a spot downstream soon meets the belt's end); with none free, the
+     * one with the most room, where a neighbour may knock it off the cup. */
+    const double dxs[6] = {0, -0.08, 0.08, -0.16, -0.24, -0.32};
+    double best = -1, bx = x, by = y;
+    for (int c = 0; c < 12 && best < 2 * SIM_ONION_RADIUS + 0.02; ++c) {
+        const double cx = x + dxs[c / 2], cy = c % 2 ? -y : y;
+        const double d = place_spot_clearance(s, cx, cy, held->id);
+        if (d > best)
+            best = d, bx = cx, by = cy;
+    }
+    x = bx, y = by;
     to[0] = x, to[1] = y, to[2] = SIM_BELT_TOP + 2 * SIM_ONION_RADIUS + 0.006;
     if (!plan_reachable(to))
         return -1;
-    plan_transit(s, from, to, 1, 0, NULL);
+    s->belt_t0 = s->t;
+    plan_transit(s, from, to, 1, TRACK_BELT, NULL);
     plan_dwell(s, 0.15, EV_RELEASE_PLACE);
-    plan_move(s, to[0], to[1], to[2] + 0.05, 0);
+    plan_move(s, to[0], to[1], to[2] + 0.05, TRACK_BELT);
     return 0;
 }

@@ -74,6 +74,9 @@
 #define SEAL_GAP 0.005
 #define SEAL_R 0.022
 #define SEAL_GRASP_R 0.015
+/* A place back's spot is planned at least this far (m) before the belt's
+ * end: the belt carries it on for the place's ~3.5 s (7 cm) meanwhile. */
+#define PLACE_END_MARGIN 0.15
 #define CAP_POINTS 64
 #define NJ 5
 #define MAX_SEGS 40
@@ -130,13 +133,18 @@ typedef struct obstacle {
 } obstacle_t;
 
 enum { SEG_MOVE, SEG_DWELL };
+/* A segment's goal: fixed; relative to the target onion's centre (ONION_Z:
+ * with an absolute z); or carried on at belt speed from sim.belt_t0 (a
+ * place back moves with the belt, so its spot keeps its distance to the
+ * onions around it). */
+enum { TRACK_NONE, TRACK_ONION, TRACK_ONION_Z, TRACK_BELT };
 enum { EV_NONE, EV_GRASP, EV_RELEASE_PLACE, EV_RELEASE_BIN, EV_BIN_CHECK, EV_INSPECT, EV_ROLL };
 
 typedef struct seg {
     int kind;
     double goal[3];
     double droll;      /* palm yaw change over the segment */
-    int track;         /* goal is relative to the target onion's centre */
+    int track;         /* TRACK_*: the goal follows the target onion or the belt */
     double dwell;
     int event;         /* fires when the segment completes */
     int sample_views;  /* inspection camera samples during the segment */
@@ -161,6 +169,10 @@ typedef struct arm {
 struct sim {
     sim_config_t cfg;
     om_rng_t rng;
+    /* The pick's depth-camera noise: its own stream (seeded from the seed,
+     * not drawn from rng), so turning it off leaves every other draw as is. */
+    om_rng_t pick_rng;
+    double belt_t0; /* when the TRACK_BELT goals were planned */
     unsigned long ode_seed; /* ODE's global dRand state, owned per world */
     int64_t run_id;
     double t;

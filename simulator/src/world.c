@@ -45,6 +45,7 @@ static int build_world(sim_t *s, uint64_t seed)
 {
     destroy_world(s);
     om_rng_seed(&s->rng, seed);
+    om_rng_seed(&s->pick_rng, seed ^ 0x9e3779b97f4a7c15ull);
     s->ode_seed = (unsigned long)(om_rng_next(&s->rng) & 0xffffffffu);
     s->cfg.seed = seed;
     s->t = 0.0;

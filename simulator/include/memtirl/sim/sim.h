@@ -57,6 +57,8 @@ typedef struct sim_config {
     double roll_miss_rate;       /* a visible blemish is still missed */
     double roll_false_positive_rate; /* dirt/shadow read as a blemish, per look */
     double inspect_error_rate;   /* close inspection gives the wrong answer */
+    double pick_position_sigma;  /* m, std. dev. per horizontal axis of the depth camera's
+                                    estimate of an onion's centre that a pick aims at */
     /* Workspace map and planner. */
     double octomap_resolution;   /* m */
     double octomap_period;       /* simulated seconds between full map updates */
