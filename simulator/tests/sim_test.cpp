@@ -631,3 +631,62 @@ TEST(Robustness, FiveHundredRandomCommands)
     EXPECT_TRUE(r.status == OK || r.status == MEMTIRL_ARM_RESULT_T_STATUS_ONION_GONE ||
                 r.status == MEMTIRL_ARM_RESULT_T_STATUS_INVALID_COMMAND);
 }
+
+// A pick aims at the depth camera's estimate of the onion's centre: with a
+// perfect estimate every grasp in reach seals; with the estimate 2 cm off
+// (per axis, the option's maximum) most miss the cup's 1.5 cm seal radius.
+TEST(MacroActions, PickMissesWhenTheCentreEstimateIsOff)
+{
+    for (const double sigma : {0.0, 0.02}) {
+        sim_config_t c = config(11);
+        c.pick_position_sigma = sigma;
+        SimPtr sim(c);
+        sim_t *s = sim.s;
+        int ok = 0, missed = 0;
+        for (const int32_t id : ids(s)) { // the other failures: out of reach
+            if (ok + missed == 5)
+                break;
+            const auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id);
+            if (r.status == OK) {
+                ++ok;
+                ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_IN_BIN, id).status, OK);
+            } else if (r.status == MEMTIRL_ARM_RESULT_T_STATUS_UNREACHABLE &&
+                       std::strstr(r.detail, "no seal") != nullptr) {
+                ++missed;
+            }
+        }
+        if (sigma == 0.0) {
+            EXPECT_EQ(missed, 0);
+            EXPECT_GE(ok, 3);
+        } else {
+            EXPECT_GE(missed, 2) << "ok " << ok;
+        }
+    }
+}
+
+// A place back moves with the belt from its plan to its release, onto the
+// free spot with the most room: the placed onion keeps clear of its
+// neighbours (before, one carried in from upstream shoved it off the cup).
+TEST(MacroActions, PlaceBackKeepsClearOfNeighbours)
+{
+    sim_config_t c = config(3);
+    c.pick_position_sigma = 0.0;
+    SimPtr sim(c);
+    sim_t *s = sim.s;
+    for (int k = 0; k < 3; ++k) {
+        const int32_t id = ids(s).at(static_cast<size_t>(2 * k + 1));
+        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PICK, id).status, OK);
+        ASSERT_EQ(run(s, MEMTIRL_ARM_COMMAND_T_ACTION_INSPECT_AFTER_PICKING, -1).status, OK);
+        const auto r = run(s, MEMTIRL_ARM_COMMAND_T_ACTION_PLACE_ON_CONVEYOR, -1);
+        ASSERT_EQ(r.status, OK) << r.detail;
+        steps(s, 1.0);
+        double p[3], q[3];
+        ASSERT_EQ(sim_onion_pose(s, id, p, nullptr, nullptr), 0);
+        EXPECT_NEAR(p[2], SIM_BELT_TOP + SIM_ONION_RADIUS, 3e-3);
+        for (const int32_t other : ids(s)) {
+            if (other != id && sim_onion_pose(s, other, q, nullptr, nullptr) == 0 && q[2] > SIM_BELT_TOP) {
+                EXPECT_GT(std::hypot(p[0] - q[0], p[1] - q[1]), 2 * SIM_ONION_RADIUS + 0.005) << other;
+            }
+        }
+    }
+}
