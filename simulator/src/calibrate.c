@@ -209,6 +209,9 @@ static void usage(FILE *f)
             "  --onions N         onions per batch (default 8)\n"
             "  --batch-window S   simulated seconds between batches (default: simulator default)\n"
             "  --belt-speed V     belt speed, m/s (default: simulator default)\n"
+            "  --pick-position-sigma M  std. dev. (m, per horizontal axis) of the depth camera's\n"
+            "                     onion-centre estimate a pick aims at, [0, 0.02] (default:\n"
+            "                     simulator default)\n"
             "  --behaviour B      pip, rpp or both (default both)\n"
             "  --failures-out F   write each action's measured failure probability (both\n"
             "                     behaviours pooled) to F, one 'ActionName p tries' per line\n"
@@ -239,6 +242,7 @@ static int parse_options(int argc, char **argv, calib_opts_t *o)
                                          {"onions", required_argument, 0, 'n'},
                                          {"batch-window", required_argument, 0, 'w'},
                                          {"belt-speed", required_argument, 0, 'V'},
+                                         {"pick-position-sigma", required_argument, 0, 'P'},
                                          {"behaviour", required_argument, 0, 'B'},
                                          {"verbose", no_argument, 0, 'v'},
                                          {"failures-out", required_argument, 0, 'F'},
@@ -254,6 +258,7 @@ static int parse_options(int argc, char **argv, calib_opts_t *o)
         case 'n': bad = mt_opt_int(prog, "--onions", optarg, 1, SIM_MAX_ONIONS_PER_BATCH, &o->cfg.onions_per_batch); break;
         case 'w': bad = mt_opt_double(prog, "--batch-window", optarg, 1, 3600, 0, &o->cfg.batch_window); break;
         case 'V': bad = mt_opt_double(prog, "--belt-speed", optarg, 0.001, 0.05, 0, &o->cfg.belt_speed); break;
+        case 'P': bad = mt_opt_double(prog, "--pick-position-sigma", optarg, 0, 0.02, 0, &o->cfg.pick_position_sigma); break;
         case 'B':
             o->which = !strcmp(optarg, "pip") ? 1 : !strcmp(optarg, "rpp") ? 2 : !strcmp(optarg, "both") ? 3 : 0;
             if (!o->which) {
