@@ -20,6 +20,12 @@ add_test(NAME system.crash_is_reported
                  ${CMAKE_BINARY_DIR} 7673)
 set_tests_properties(system.crash_is_reported PROPERTIES LABELS integration TIMEOUT 300)
 
+# The executor following the learner: a second model is evaluated (docs/executor.md).
+add_test(NAME system.executor_follows_new_models
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/executor_follow.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR} 7675)
+set_tests_properties(system.executor_follows_new_models PROPERTIES LABELS integration TIMEOUT 180)
+
 # Forged, wrongly signed and replayed messages (docs/security.md).
 add_executable(bus-forge bus_forge.c)
 target_link_libraries(bus-forge PRIVATE memtirl_bus memtirl_lcmtypes_c)
