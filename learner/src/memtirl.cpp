@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include "demo_set.hpp"
 #include "likelihood.hpp"
@@ -156,16 +157,7 @@ public:
             run.occam_x = Eigen::MatrixXd::Constant(run.theta.rows(), D, std::nan(""));
             run.occam_v = Eigen::MatrixXd::Constant(D, N_, -1.0);
         }
-        // The continuous part's plug-in assignment term (lambda sum pi log pi)
-        // is replaced by the Dirichlet-process (Chinese restaurant) probability
-        // of the partition, with the masses n_d = N pi_d as counts.
-        Eigen::VectorXd pi = run.v.rowwise().sum() / n_;
-        double occ = -n_ * entropy_term(pi, crit_.lambda) + D * std::log(opt_.alpha) + std::lgamma(opt_.alpha) -
-                     std::lgamma(n_ + opt_.alpha);
-        if (opt_.marginal)
-            occ += assignment_gain(run.ll, run.v, pi);
-        for (int d = 0; d < D; ++d)
-            occ += std::lgamma(std::max(n_ * pi(d), 1e-300));
+        double occ = partition_terms(run);
         for (int d = 0; d < D; ++d) {
             if (!(run.occam_x.col(d) == run.theta.col(d) && run.occam_v.row(d) == run.v.row(d))) {
                 Expected<double> o = occam_factor(lik_, run.theta.col(d), run.v.row(d).transpose(), sd);
@@ -180,6 +172,65 @@ public:
             occ += run.occam[d];
         }
         run.score += occ / n_;
+        return true;
+    }
+
+    // The evidence score without the clusters' Occam factors: each is
+    // -(1/2) log det(I + S H S) clamped at <= 0, so this is an upper bound of
+    // the score at the same (theta, v).
+    double partition_terms(const RunState &run) const
+    {
+        // The continuous part's plug-in assignment term (lambda sum pi log pi)
+        // is replaced by the Dirichlet-process (Chinese restaurant) probability
+        // of the partition, with the masses n_d = N pi_d as counts.
+        const int D = static_cast<int>(run.theta.cols());
+        Eigen::VectorXd pi = run.v.rowwise().sum() / n_;
+        double occ = -n_ * entropy_term(pi, crit_.lambda) + D * std::log(opt_.alpha) + std::lgamma(opt_.alpha) -
+                     std::lgamma(n_ + opt_.alpha);
+        if (opt_.marginal)
+            occ += assignment_gain(run.ll, run.v, pi);
+        for (int d = 0; d < D; ++d)
+            occ += std::lgamma(std::max(n_ * pi(d), 1e-300));
+        return occ;
+    }
+
+    /** Warm updates (MemtirlSession::refine): before the chosen deletion is
+     *  converged, one outer iteration with at most @p theta_iterations L-BFGS
+     *  iterations per cluster screens it (0 = converge it at once, as a cold
+     *  run does). */
+    void set_removal_screen(int theta_iterations) { removal_screen_ = theta_iterations; }
+
+    // update_score, unless the score is at most @p bar: the Occam factors
+    // are each <= 0, so from the score without them (an upper bound) they
+    // are added largest cluster first (the most negative, usually) and the
+    // rest is skipped once the bound is at most bar; then run.score is that
+    // bound and *below is set. A warm update's split candidates are compared
+    // this way (most lose; the factors are 2P gradient passes per cluster).
+    bool update_score_unless_below(RunState &run, double bar, bool *below)
+    {
+        *below = false;
+        if (!crit_.evidence || !std::isfinite(bar))
+            return update_score(run);
+        const int D = static_cast<int>(run.theta.cols());
+        const double part = partition_terms(run);
+        std::vector<int> order(D);
+        std::iota(order.begin(), order.end(), 0);
+        const Eigen::VectorXd mass = run.v.rowwise().sum();
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return mass(a) > mass(b); });
+        const Eigen::VectorXd sd = lik_.prior_sd();
+        double occ = 0.0;
+        for (int d : order) {
+            if (run.J + (part + occ) / n_ <= bar)
+                break;
+            Expected<double> o = occam_factor(lik_, run.theta.col(d), run.v.row(d).transpose(), sd);
+            if (!o) {
+                status_ = o.status();
+                return false;
+            }
+            occ += *o;
+        }
+        run.score = run.J + (part + occ) / n_;
+        *below = run.score <= bar;
         return true;
     }
 
@@ -216,7 +267,7 @@ public:
                 return (w.dot(last_ll) + lik_.log_prior(x)) / n_;
             };
             LbfgsOptions lo;
-            lo.max_iterations = opt_.theta_iterations;
+            lo.max_iterations = theta_cap_ > 0 ? std::min(theta_cap_, opt_.theta_iterations) : opt_.theta_iterations;
             lo.gradient_tolerance = opt_.gradient_tolerance;
             Eigen::VectorXd x = run.theta.col(d);
             LbfgsResult lr = lbfgs_maximize(f, x, lo);
@@ -291,7 +342,8 @@ public:
     {
         std::vector<int> hard_prev;
         double J_prev = -std::numeric_limits<double>::infinity();
-        for (int it = 1; it <= opt_.max_outer_iterations; ++it) {
+        const int max_outer = outer_cap_ > 0 ? std::min(outer_cap_, opt_.max_outer_iterations) : opt_.max_outer_iterations;
+        for (int it = 1; it <= max_outer; ++it) {
             if (!fit_thetas(run))
                 return false;
             int D = static_cast<int>(run.theta.cols());
@@ -378,6 +430,11 @@ public:
                 if (cand.J > best.J)
                     best = std::move(cand);
             }
+            bool hopeless = false;
+            if (removal_screen_ > 0 && !screen_deletion(best, run.score, &hopeless))
+                return false;
+            if (hopeless)
+                break;
             if (!converge(best) || !update_score(best))
                 return false;
             if (!(best.score > run.score + 1e-12 * std::max(1.0, std::fabs(run.score))))
@@ -388,6 +445,35 @@ public:
     }
 
 private:
+    // A deletion that merges two behaviours loses far more likelihood than
+    // the rest of its convergence can win back, and that convergence (one
+    // cluster's weights fitted to another's demonstrations, from far away)
+    // was about half of a warm update. So it is first climbed by two short
+    // screens (one outer iteration, removal_screen_ L-BFGS iterations per
+    // cluster, each), and given up when even an optimistic score stays below
+    // @p bar: the score without its Occam factors (each <= 0) plus ten times
+    // what the second screen still gained (the tail of a converging climb
+    // shrinks). A heuristic bound, not a proof: the price of a deletion
+    // wrongly given up is one update's clustering, and the next update with
+    // the moves tries again (docs/learner-daemon.md, "Bounded work").
+    bool screen_deletion(RunState &cand, double bar, bool *hopeless)
+    {
+        double J1 = cand.J;
+        theta_cap_ = removal_screen_;
+        outer_cap_ = 1;
+        bool ok = converge(cand);
+        if (ok) {
+            J1 = cand.J;
+            ok = converge(cand);
+        }
+        theta_cap_ = outer_cap_ = 0;
+        if (!ok)
+            return false;
+        const double optimistic = cand.J + partition_terms(cand) / n_ + 10.0 * std::max(0.0, cand.J - J1);
+        *hopeless = crit_.evidence && optimistic < bar;
+        return true;
+    }
+
     bool report(const RunState &run)
     {
         if (!progress_)
@@ -416,6 +502,8 @@ private:
     int budget_, restart_;
     bool cancelled_ = false;
     Status status_;
+    int removal_screen_ = 0;
+    int theta_cap_ = 0, outer_cap_ = 0; ///< > 0: limits of the current screen
 };
 
 } // namespace
@@ -693,10 +781,14 @@ Expected<Eigen::MatrixXd> MemtirlSession::log_likelihoods(const Eigen::MatrixXd 
     return ll;
 }
 
+/** L-BFGS iterations of the screen of a deletion in a warm update (a third
+ *  of MemtirlOptions::theta_iterations' default). */
+constexpr int kWarmRemovalScreen = 10;
+
 // The warm start's counterpart of one restart of memtirl_learn: the same
 // ascent and moves, from a given state (docs/learner-daemon.md, "Incremental mode").
 Expected<MemtirlRefined> MemtirlSession::refine(const MemtirlStart &start, bool removal, int max_outer,
-                                                const ProgressCallback &progress, int *iterations)
+                                                const ProgressCallback &progress, int *iterations, double bar)
 {
     Status st = check_x(start.x);
     if (!st)
@@ -711,11 +803,15 @@ Expected<MemtirlRefined> MemtirlSession::refine(const MemtirlStart &start, bool 
     run.theta = start.x;
     run.v = start.v;
     Ascent ascent(opt, impl_->model, N, progress, iterations, 1, 0);
-    if (!ascent.converge(run) || !(removal ? ascent.improve_by_removal(run) : ascent.update_score(run)))
+    ascent.set_removal_screen(kWarmRemovalScreen);
+    bool below = false;
+    if (!ascent.converge(run) ||
+        !(removal ? ascent.improve_by_removal(run) : ascent.update_score_unless_below(run, bar, &below)))
         return ascent.status();
     if (!std::isfinite(run.score))
         return Status::error(ErrorCode::kNumerical, "memtirl: objective is not finite");
     MemtirlRefined out;
+    out.below_bar = below;
     out.result.method = "memtirl";
     const int D = static_cast<int>(run.v.rows());
     std::vector<int> hard(N), remap(D, -1), cols;

@@ -4,6 +4,7 @@
 #ifndef MEMTIRL_LEARNER_MEMTIRL_INTERNAL_HPP
 #define MEMTIRL_LEARNER_MEMTIRL_INTERNAL_HPP
 
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -23,6 +24,9 @@ struct MemtirlRefined {
     MultiTaskResult result;   ///< as memtirl_learn returns it (objective = score)
     Eigen::MatrixXd x;        ///< P x D parameters of result.behaviours, in order
     Eigen::VectorXd demo_ll;  ///< log P of each demonstration under its assigned behaviour
+    /** refine's @p bar was not beaten: result.objective is only an upper
+     *  bound of the score (the Occam factors were not computed). */
+    bool below_bar = false;
 };
 
 /** K, or K + 1 when the options learn a noise level per cluster. */
@@ -45,9 +49,12 @@ public:
     /** Converges the ascent from @p start (at most @p max_outer outer
      *  iterations when > 0, else the options' limit); with @p removal also
      *  runs the cluster-removal moves (the Dirichlet-process evidence
-     *  decides). Adds the outer iterations to @p *iterations. */
+     *  decides). Adds the outer iterations to @p *iterations. Without the
+     *  removal moves and with the evidence score, a state whose score cannot
+     *  exceed @p bar is returned with below_bar set (its score not computed). */
     Expected<MemtirlRefined> refine(const MemtirlStart &start, bool removal, int max_outer,
-                                    const ProgressCallback &progress, int *iterations);
+                                    const ProgressCallback &progress, int *iterations,
+                                    double bar = -std::numeric_limits<double>::infinity());
 
 private:
     Status check_x(const Eigen::MatrixXd &x) const;

@@ -227,13 +227,14 @@ Expected<MultiTaskResult> memtirl_learn_warm(const TabularMdp &mdp, const std::v
         std::optional<MemtirlRefined> split;
         for (const std::vector<int> &seed : split_seeds(*ds, *best, num_new, warm.split_tries)) {
             ++rep.splits_tried;
+            // A candidate that cannot beat the bar is not scored in full.
+            const double bar = split ? split->result.objective : best->result.objective;
+            const double margin = bar + 1e-12 * std::max(1.0, std::fabs(bar));
             Expected<MemtirlRefined> cand = session.refine(split_start(*best, seed, opt.noise_prior_mean, K), false,
-                                                           kScreenIterations, progress, &iterations);
+                                                           kScreenIterations, progress, &iterations, margin);
             if (!cand)
                 return cand.status();
-            const double bar = split ? split->result.objective : best->result.objective;
-            if (cand->x.cols() > best->x.cols() &&
-                cand->result.objective > bar + 1e-12 * std::max(1.0, std::fabs(bar)))
+            if (!cand->below_bar && cand->x.cols() > best->x.cols() && cand->result.objective > margin)
                 split = std::move(*cand);
         }
         if (split) {

@@ -150,6 +150,73 @@ TEST(Incremental, ABehaviourThatStopsAppearingKeepsItsCluster)
     EXPECT_DOUBLE_EQ(*adjusted_rand_index(labels_of(demos), warm->assignment), 1.0);
 }
 
+// A warm start whose one behaviour is split over two clusters (as a split
+// kept on thin evidence would leave it): the removal moves merge them back.
+// The deletion that merges the duplicates must pass the warm update's screen
+// of deletions (Ascent::screen_deletion), the one that merges two behaviours
+// must not, so exactly the two behaviours remain.
+TEST(Incremental, TheRemovalMovesMergeAClusterThatDuplicatesABehaviour)
+{
+    const TabularMdp m = onion();
+    for (uint64_t seed : {4u, 21u}) {
+        std::vector<Trajectory> demos = stream(m, {0, 1}, 48, seed, 0);
+        Expected<MultiTaskResult> first = memtirl_learn(m, demos, MemtirlOptions{});
+        ASSERT_TRUE(first && first->behaviours.size() == 2u);
+        append(demos, stream(m, {0, 1}, 16, seed + 50, 48));
+        MemtirlWarmStart w = warm_from(*first, demos.size());
+        w.theta.conservativeResize(Eigen::NoChange, 3);
+        w.theta.col(2) = w.theta.col(0) * 1.05;
+        for (size_t i = 0, k = 0; i < 48; ++i)
+            if (w.assignment[i] == 0 && k++ % 2 == 1)
+                w.assignment[i] = 2;
+        w.removal_moves = true;
+        w.split_tries = 0;
+        MemtirlWarmReport rep;
+        Expected<MultiTaskResult> warm = memtirl_learn_warm(m, demos, MemtirlOptions{}, w, {}, &rep);
+        ASSERT_TRUE(warm) << warm.error();
+        EXPECT_TRUE(rep.removal_ran);
+        EXPECT_EQ(warm->behaviours.size(), 2u) << "seed " << seed;
+        EXPECT_DOUBLE_EQ(*adjusted_rand_index(labels_of(demos), warm->assignment), 1.0) << "seed " << seed;
+    }
+}
+
+// refine's bar: a state is reported below it only when its full score is,
+// and the value then returned bounds that score from above (the Occam
+// factors it skips are each <= 0).
+TEST(Incremental, RefineReportsBelowTheBarOnlyForAStateThatIsBelowIt)
+{
+    const TabularMdp m = onion();
+    std::vector<Trajectory> demos = stream(m, {0, 1}, 32, 7, 0);
+    Expected<MultiTaskResult> first = memtirl_learn(m, demos, MemtirlOptions{});
+    ASSERT_TRUE(first && first->behaviours.size() == 2u);
+    detail::MemtirlSession session;
+    ASSERT_TRUE(session.prepare(m, demos, MemtirlOptions{}));
+    detail::MemtirlStart s;
+    const int K = OM_NUM_FEATURES, N = static_cast<int>(demos.size());
+    s.x = Eigen::MatrixXd::Zero(detail::memtirl_param_dim(m, MemtirlOptions{}), 3);
+    s.x.topLeftCorner(K, 1) = first->behaviours[0].theta;
+    s.x.block(0, 1, K, 1) = first->behaviours[1].theta;
+    if (s.x.rows() > K)
+        s.x.row(K).setConstant(MemtirlOptions{}.noise_prior_mean);
+    s.v = Eigen::MatrixXd::Constant(3, N, 1e-6 / 2);
+    for (int i = 0; i < N; ++i)
+        s.v(i % 5 == 0 ? 2 : first->assignment[size_t(i)], i) = 1.0 - 1e-6;
+    int it = 0;
+    Expected<detail::MemtirlRefined> full = session.refine(s, false, 3, {}, &it);
+    ASSERT_TRUE(full) << full.error();
+    EXPECT_FALSE(full->below_bar);
+    const double score = full->result.objective, eps = 1e-9 * std::fabs(score);
+    Expected<detail::MemtirlRefined> under = session.refine(s, false, 3, {}, &it, score - eps);
+    ASSERT_TRUE(under) << under.error();
+    EXPECT_FALSE(under->below_bar);
+    EXPECT_NEAR(under->result.objective, score, eps);
+    Expected<detail::MemtirlRefined> over = session.refine(s, false, 3, {}, &it, score + eps);
+    ASSERT_TRUE(over) << over.error();
+    EXPECT_TRUE(over->below_bar);
+    EXPECT_GE(over->result.objective, score - eps);
+    EXPECT_LE(over->result.objective, score + eps);
+}
+
 TEST(Incremental, BadWarmStartsAreRefused)
 {
     const TabularMdp m = onion();
