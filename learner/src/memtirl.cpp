@@ -835,8 +835,6 @@ Expected<MemtirlRefined> MemtirlSession::refine(const MemtirlStart &start, bool 
     out.result.iterations = *iterations;
     out.result.objective = run.score;
     out.result.gradient_norm = run.grad_norm;
-    if (!(st = finish_result(impl_->mdp, out.result)))
-        return st;
     return out;
 }
 

@@ -21,7 +21,11 @@ struct MemtirlStart {
 };
 
 struct MemtirlRefined {
-    MultiTaskResult result;   ///< as memtirl_learn returns it (objective = score)
+    /** As memtirl_learn returns it (objective = score), but without the
+     *  policy tables, demos and mixture weights (finish_result): a value
+     *  iteration per behaviour was a fifth of a small warm update, spent
+     *  on candidates that are then discarded. */
+    MultiTaskResult result;
     Eigen::MatrixXd x;        ///< P x D parameters of result.behaviours, in order
     Eigen::VectorXd demo_ll;  ///< log P of each demonstration under its assigned behaviour
     /** refine's @p bar was not beaten: result.objective is only an upper

@@ -9,6 +9,7 @@
 
 #include "demo_set.hpp"
 #include "memtirl/learner/memtirl.hpp"
+#include "memtirl/learner/method.hpp"
 #include "memtirl_internal.hpp"
 
 namespace memtirl::learner {
@@ -250,6 +251,8 @@ Expected<MultiTaskResult> memtirl_learn_warm(const TabularMdp &mdp, const std::v
     if (report)
         *report = rep;
     MultiTaskResult out = std::move(best->result);
+    if (Status fs = finish_result(mdp, out); !fs)
+        return fs;
     out.iterations = iterations;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
