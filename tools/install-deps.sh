@@ -13,7 +13,7 @@ PACKAGES=(
   libgtest-dev libbenchmark-dev
   default-jdk-headless libjchart2d-java
   xvfb octovis gnuplot-nox
-  libssl-dev zlib1g-dev
+  libssl-dev libsodium-dev zlib1g-dev
   procps psmisc python3 python3-venv python3-dev
   clang-14 libclang-rt-14-dev
   libpng-dev libfreetype-dev fonts-dejavu-core ffmpeg

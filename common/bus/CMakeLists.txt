@@ -1,15 +1,16 @@
 # memtirl_bus: authentication trailers and the local-only rule for the LCM bus
 # (docs/security.md). C11, usable from C and C++.
-find_package(OpenSSL 3.0 QUIET COMPONENTS Crypto)
-if(NOT OpenSSL_FOUND)
-  message(FATAL_ERROR "OpenSSL 3 (libcrypto) not found: apt-get install libssl-dev (or run tools/install-deps.sh)")
+# libsodium: XChaCha20 and Poly1305 for the trailers (docs/security.md).
+pkg_check_modules(SODIUM QUIET IMPORTED_TARGET libsodium>=1.0.18)
+if(NOT SODIUM_FOUND)
+  message(FATAL_ERROR "libsodium (>= 1.0.18) not found: apt-get install libsodium-dev (or run tools/install-deps.sh)")
 endif()
 
 add_library(memtirl_bus STATIC src/bus_auth.c src/bus_local.c)
 target_include_directories(memtirl_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(memtirl_bus PUBLIC PkgConfig::LCM PRIVATE OpenSSL::Crypto Threads::Threads)
-# Static library: its users need libcrypto at link time too.
-target_link_libraries(memtirl_bus INTERFACE OpenSSL::Crypto Threads::Threads)
+target_link_libraries(memtirl_bus PUBLIC PkgConfig::LCM PRIVATE PkgConfig::SODIUM Threads::Threads)
+# Static library: its users need libsodium at link time too.
+target_link_libraries(memtirl_bus INTERFACE PkgConfig::SODIUM Threads::Threads)
 
 add_executable(memtirl-bus-key tools/bus_key.c)
 target_link_libraries(memtirl-bus-key PRIVATE memtirl_bus)
@@ -29,7 +30,13 @@ add_custom_target(memtirl_test_key ALL DEPENDS ${MEMTIRL_TEST_KEY_FILE})
 if(MEMTIRL_BUILD_TESTS)
   add_executable(bus_auth_test tests/bus_auth_test.cpp tests/bus_local_test.cpp
                                tests/bus_lcm_test.cpp)
-  target_link_libraries(bus_auth_test PRIVATE memtirl_bus memtirl_lcmtypes_c GTest::gtest_main)
+  # OpenSSL (libssl-dev) only as the second implementation the MACs are checked against.
+  find_package(OpenSSL 3.0 QUIET COMPONENTS Crypto)
+  if(NOT OpenSSL_FOUND)
+    message(FATAL_ERROR "OpenSSL 3 (libcrypto) not found for bus_auth_test: apt-get install libssl-dev (or run tools/install-deps.sh)")
+  endif()
+  target_link_libraries(bus_auth_test PRIVATE memtirl_bus memtirl_lcmtypes_c PkgConfig::SODIUM
+                                              OpenSSL::Crypto GTest::gtest_main)
   gtest_discover_tests(bus_auth_test PROPERTIES LABELS unit)
   # Needs root (network namespaces, veth); skipped (77) otherwise.
   add_test(NAME bus_local_only_netns

@@ -1,21 +1,19 @@
-/* HMAC-SHA256 trailers for LCM messages (see memtirl/bus_auth.h).
+/* XChaCha20-Poly1305 trailers for LCM messages (see memtirl/bus_auth.h).
  *
- * HMAC (RFC 2104) is built here on OpenSSL's SHA-256 block functions: the
- * key is absorbed once into an inner state (key XOR ipad, then the constant
- * domain tag and version) and an outer state (key XOR opad); each message
- * copies the two states by value and hashes only its own bytes. OpenSSL's
- * EVP_MAC does the same pad pre-computation, but each message then costs two
- * provider context duplications (a malloc and free each) and the EVP
- * dispatch: about 150 ns per message here, a third of the cost of a
- * 100-byte message (docs/security.md, "Measured cost"). The SHA-256 itself is
- * OpenSSL's (SHA extensions when the CPU has them). The low-level SHA256_*
- * calls are deprecated in OpenSSL 3 in favour of EVP, which has no way to
- * copy a digest state without allocating; they are still built and tested
- * in every 3.x. A unit test compares every MAC with OpenSSL's one-shot
- * HMAC(). */
+ * Each message gets its own Poly1305 key: the first 32 bytes of the XChaCha20
+ * keystream under the bus key, with the 24-byte nonce sender || sequence ||
+ * 8 zero bytes (libsodium's crypto_stream_xchacha20). This is the one-time
+ * key generation of RFC 8439 (2.6) with XChaCha20's 192-bit nonce, so that
+ * the trailer's own 128-bit (sender, sequence) can be the nonce. Poly1305
+ * (libsodium's crypto_onetimeauth) then authenticates domain || version ||
+ * len(channel) || channel || sender || sequence || payload, streamed without
+ * a copy. Version 1 was HMAC-SHA256; with the SHA extensions of this CPU it
+ * cost 2.2 us for the largest demonstration (3 kB) against 2 us allowed,
+ * while Poly1305 is about four times faster per byte. The price is a nonce
+ * rule, met by construction: a (sender, sequence) pair is never signed twice
+ * (sequences strictly increase per sender; sender ids are random per run).
+ * docs/security.md, "Message format", says what a repeated pair would cost. */
 #define _POSIX_C_SOURCE 200809L
-/* SHA256_Init/Update/Final: see the comment above. */
-#define OPENSSL_SUPPRESS_DEPRECATED
 #include "memtirl/bus_auth.h"
 #include "memtirl/bus_lcm.h"
 
@@ -33,12 +31,10 @@
 #include <unistd.h>
 
 #include <lcm/lcm.h>
-#include <openssl/crypto.h>
-#include <openssl/sha.h>
+#include <sodium.h>
 
-#if defined(OPENSSL_NO_DEPRECATED_3_0)
-#error "memtirl_bus needs OpenSSL's SHA256_Init/Update/Final (built without deprecated APIs)"
-#endif
+_Static_assert(MEMTIRL_BUS_MAC_BYTES == crypto_onetimeauth_BYTES, "trailer MAC is a Poly1305 tag");
+_Static_assert(MEMTIRL_BUS_KEY_BYTES == crypto_stream_xchacha20_KEYBYTES, "bus key is an XChaCha20 key");
 
 /* LCM 1.3.1 limits channel names to 63 characters. */
 #define CHANNEL_MAX 63
@@ -85,9 +81,7 @@ struct memtirl_bus_auth {
     uint64_t sender;
     int64_t max_age_us;
 
-    /* Pre-keyed HMAC states, read-only after creation (shared by both sides). */
-    SHA256_CTX mac_inner; /* after key ^ ipad, domain tag and version */
-    SHA256_CTX mac_outer; /* after key ^ opad */
+    uint8_t key[MEMTIRL_BUS_KEY_BYTES]; /* read-only after creation */
 
     pthread_mutex_t sign_lock;
     uint64_t last_seq;
@@ -206,13 +200,13 @@ int memtirl_bus_key_load(const char *path, uint8_t key[MEMTIRL_BUS_KEY_BYTES], c
     while (nd != SIZE_MAX && buf[i] && isspace((unsigned char)buf[i]))
         ++i;
     if (nd != 2 * MEMTIRL_BUS_KEY_BYTES || buf[i] != '\0') {
-        OPENSSL_cleanse(buf, sizeof buf);
-        OPENSSL_cleanse(key, MEMTIRL_BUS_KEY_BYTES);
+        sodium_memzero(buf, sizeof buf);
+        sodium_memzero(key, MEMTIRL_BUS_KEY_BYTES);
         snprintf(err, errlen, "key file %s must hold exactly %d hexadecimal digits", path,
                  2 * MEMTIRL_BUS_KEY_BYTES);
         return -1;
     }
-    OPENSSL_cleanse(buf, sizeof buf);
+    sodium_memzero(buf, sizeof buf);
     return 0;
 }
 
@@ -228,18 +222,18 @@ int memtirl_bus_key_generate(const char *path, char *err, size_t errlen)
         snprintf(hex + 2 * i, 3, "%02x", key[i]);
     hex[2 * MEMTIRL_BUS_KEY_BYTES] = '\n';
     hex[2 * MEMTIRL_BUS_KEY_BYTES + 1] = '\0';
-    OPENSSL_cleanse(key, sizeof key);
+    sodium_memzero(key, sizeof key);
     int fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
     if (fd < 0) {
         snprintf(err, errlen, "key file %s: %s", path, strerror(errno));
-        OPENSSL_cleanse(hex, sizeof hex);
+        sodium_memzero(hex, sizeof hex);
         return -1;
     }
     /* The umask can only remove bits; make sure nothing else was added. */
     size_t want = 2 * MEMTIRL_BUS_KEY_BYTES + 1;
     int ok = fchmod(fd, 0600) == 0 && write(fd, hex, want) == (ssize_t)want;
     int werr = errno;
-    OPENSSL_cleanse(hex, sizeof hex);
+    sodium_memzero(hex, sizeof hex);
     if (close(fd) != 0 && ok) {
         ok = 0;
         werr = errno;
@@ -252,28 +246,13 @@ int memtirl_bus_key_generate(const char *path, char *err, size_t errlen)
     return 0;
 }
 
-/* The pre-keyed states; the key is 32 bytes, shorter than SHA-256's 64-byte
- * block, so it is zero-padded, not hashed (RFC 2104). */
-static int mac_key(memtirl_bus_auth_t *a, const uint8_t *key)
-{
-    uint8_t pad[64];
-    const uint8_t version = MEMTIRL_BUS_AUTH_VERSION;
-    memset(pad, 0x36, sizeof pad);
-    for (size_t i = 0; i < MEMTIRL_BUS_KEY_BYTES; ++i)
-        pad[i] ^= key[i];
-    int ok = SHA256_Init(&a->mac_inner) && SHA256_Update(&a->mac_inner, pad, sizeof pad) &&
-             SHA256_Update(&a->mac_inner, k_domain, sizeof k_domain - 1) &&
-             SHA256_Update(&a->mac_inner, &version, 1);
-    memset(pad, 0x5c, sizeof pad);
-    for (size_t i = 0; i < MEMTIRL_BUS_KEY_BYTES; ++i)
-        pad[i] ^= key[i];
-    ok = ok && SHA256_Init(&a->mac_outer) && SHA256_Update(&a->mac_outer, pad, sizeof pad);
-    OPENSSL_cleanse(pad, sizeof pad);
-    return ok ? 0 : -1;
-}
-
 static memtirl_bus_auth_t *auth_alloc(char *err, size_t errlen)
 {
+    /* Thread-safe and idempotent; picks libsodium's fastest code for this CPU. */
+    if (sodium_init() < 0) {
+        snprintf(err, errlen, "libsodium could not be initialised");
+        return NULL;
+    }
     memtirl_bus_auth_t *a = calloc(1, sizeof *a);
     if (!a) {
         snprintf(err, errlen, "out of memory");
@@ -301,11 +280,7 @@ memtirl_bus_auth_t *memtirl_bus_auth_create(const uint8_t key[MEMTIRL_BUS_KEY_BY
         }
     }
     a->sender = sender_id;
-    if (mac_key(a, key) != 0) {
-        snprintf(err, errlen, "OpenSSL could not set up HMAC-SHA256");
-        memtirl_bus_auth_destroy(a);
-        return NULL;
-    }
+    memcpy(a->key, key, MEMTIRL_BUS_KEY_BYTES);
     return a;
 }
 
@@ -332,7 +307,7 @@ memtirl_bus_auth_t *memtirl_bus_auth_from_options(const char *key_file, int no_a
     if (memtirl_bus_key_load(path, key, err, errlen) != 0)
         return NULL;
     memtirl_bus_auth_t *a = memtirl_bus_auth_create(key, 0, err, errlen);
-    OPENSSL_cleanse(key, sizeof key);
+    sodium_memzero(key, sizeof key);
     return a;
 }
 
@@ -352,7 +327,7 @@ void memtirl_bus_auth_destroy(memtirl_bus_auth_t *a)
     }
     pthread_mutex_destroy(&a->sign_lock);
     pthread_mutex_destroy(&a->verify_lock);
-    OPENSSL_cleanse(a, sizeof *a);
+    sodium_memzero(a, sizeof *a);
     free(a);
 }
 
@@ -367,24 +342,31 @@ void memtirl_bus_auth_set_max_age(memtirl_bus_auth_t *a, int64_t max_age_us)
     pthread_mutex_unlock(&a->verify_lock);
 }
 
-/* mac = HMAC(key, domain || version || len(channel) || channel || sender || seq || payload);
- * domain and version are already in the inner state. Works on copies, so
- * signing and verifying need no common lock. */
+/* mac = Poly1305(otk, domain || version || len(channel) || channel || sender || seq || payload)
+ * with otk = XChaCha20(key, nonce = sender || seq || 0^8)[0..32). Reads only
+ * the read-only key, so signing and verifying need no common lock. */
 static int compute_mac(const memtirl_bus_auth_t *a, const char *channel, size_t clen,
                        const uint8_t *hdr16, const void *payload, size_t len,
                        uint8_t out[MEMTIRL_BUS_MAC_BYTES])
 {
-    uint8_t clen8 = (uint8_t)clen;
-    uint8_t inner[SHA256_DIGEST_LENGTH];
-    SHA256_CTX c = a->mac_inner;
-    int ok = SHA256_Update(&c, &clen8, 1) && SHA256_Update(&c, channel, clen) &&
-             SHA256_Update(&c, hdr16, 16) && (len == 0 || SHA256_Update(&c, payload, len)) &&
-             SHA256_Final(inner, &c);
-    c = a->mac_outer;
-    ok = ok && SHA256_Update(&c, inner, sizeof inner) && SHA256_Final(out, &c);
-    /* Nothing secret is left on the stack: c was overwritten by the outer
-     * state and then finalised into the MAC, and inner is one message's inner
-     * hash, which gives nothing about the key. */
+    uint8_t nonce[crypto_stream_xchacha20_NONCEBYTES] = {0};
+    uint8_t otk[crypto_onetimeauth_KEYBYTES];
+    uint8_t prefix[sizeof k_domain - 1 + 2];
+    memcpy(nonce, hdr16, 16);
+    memcpy(prefix, k_domain, sizeof k_domain - 1);
+    prefix[sizeof k_domain - 1] = MEMTIRL_BUS_AUTH_VERSION;
+    prefix[sizeof k_domain] = (uint8_t)clen;
+    crypto_onetimeauth_state st;
+    int ok = crypto_stream_xchacha20(otk, sizeof otk, nonce, a->key) == 0 &&
+             crypto_onetimeauth_init(&st, otk) == 0 &&
+             crypto_onetimeauth_update(&st, prefix, sizeof prefix) == 0 &&
+             crypto_onetimeauth_update(&st, (const uint8_t *)channel, clen) == 0 &&
+             crypto_onetimeauth_update(&st, hdr16, 16) == 0 &&
+             (len == 0 || crypto_onetimeauth_update(&st, payload, len) == 0) &&
+             crypto_onetimeauth_final(&st, out) == 0;
+    /* The one-time key forges any message under this nonce: leave no copy. */
+    sodium_memzero(otk, sizeof otk);
+    sodium_memzero(&st, sizeof st);
     return ok ? 0 : -1;
 }
 
@@ -602,7 +584,7 @@ static memtirl_auth_result_t verify_impl(memtirl_bus_auth_t *a, replay_table_t *
     const uint8_t *t = p + plen;
     uint8_t mac[MEMTIRL_BUS_MAC_BYTES];
     if (clen > CHANNEL_MAX || compute_mac(a, channel, clen, t, p, plen, mac) != 0 ||
-        CRYPTO_memcmp(mac, t + 16, MEMTIRL_BUS_MAC_BYTES) != 0) {
+        crypto_verify_16(mac, t + 16) != 0) {
         r = count(a, MEMTIRL_AUTH_BAD_MAC);
         goto out;
     }

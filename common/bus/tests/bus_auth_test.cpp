@@ -9,8 +9,9 @@
 #include <string>
 #include <vector>
 
+#include <openssl/core_names.h>
 #include <openssl/evp.h>
-#include <openssl/hmac.h>
+#include <sodium.h>
 #include <time.h>
 
 #include "memtirl/bus_auth.h"
@@ -75,8 +76,42 @@ void put64(std::vector<uint8_t> &v, uint64_t x)
         v.push_back(static_cast<uint8_t>(x >> (8 * i)));
 }
 
-// A message signed with a chosen sequence, by a separate implementation of
-// the documented construction (OpenSSL's one-shot HMAC).
+// XChaCha20's subkey (libsodium's HChaCha20, checked against its published
+// vector in HChaCha20MatchesTheDraftVector), then the first keystream block
+// and Poly1305 from OpenSSL: an implementation of the documented construction
+// that shares only HChaCha20 with the library's.
+std::vector<uint8_t> otk_openssl(const std::vector<uint8_t> &key, const uint8_t nonce16[16])
+{
+    uint8_t subkey[32];
+    EXPECT_EQ(crypto_core_hchacha20(subkey, nonce16, key.data(), nullptr), 0);
+    // OpenSSL's chacha20 IV is a 32-bit little-endian counter then the
+    // 96-bit nonce; XChaCha20's is 0^4 || the last 8 nonce bytes (all zero).
+    uint8_t iv[16] = {0};
+    std::vector<uint8_t> otk(32, 0);
+    EVP_CIPHER_CTX *c = EVP_CIPHER_CTX_new();
+    int outl = 0;
+    EXPECT_EQ(EVP_EncryptInit_ex(c, EVP_chacha20(), nullptr, subkey, iv), 1);
+    EXPECT_EQ(EVP_EncryptUpdate(c, otk.data(), &outl, otk.data(), 32), 1);
+    EVP_CIPHER_CTX_free(c);
+    return otk;
+}
+
+std::vector<uint8_t> poly1305_openssl(const std::vector<uint8_t> &otk, const std::vector<uint8_t> &in)
+{
+    EVP_MAC *mac = EVP_MAC_fetch(nullptr, "POLY1305", nullptr);
+    EVP_MAC_CTX *ctx = EVP_MAC_CTX_new(mac);
+    std::vector<uint8_t> tag(16);
+    size_t tl = 0;
+    EXPECT_EQ(EVP_MAC_init(ctx, otk.data(), otk.size(), nullptr), 1);
+    EXPECT_EQ(EVP_MAC_update(ctx, in.data(), in.size()), 1);
+    EXPECT_EQ(EVP_MAC_final(ctx, tag.data(), &tl, tag.size()), 1);
+    EXPECT_EQ(tl, 16u);
+    EVP_MAC_CTX_free(ctx);
+    EVP_MAC_free(mac);
+    return tag;
+}
+
+// A message signed with a chosen sequence, by the separate implementation above.
 std::vector<uint8_t> sign_seq(const std::vector<uint8_t> &key, uint64_t sender, uint64_t seq,
                               const char *chan, const std::vector<uint8_t> &p)
 {
@@ -91,13 +126,10 @@ std::vector<uint8_t> sign_seq(const std::vector<uint8_t> &key, uint64_t sender, 
     put64(hdr, seq);
     in.insert(in.end(), hdr.begin(), hdr.end());
     in.insert(in.end(), p.begin(), p.end());
-    uint8_t mac[EVP_MAX_MD_SIZE];
-    unsigned maclen = 0;
-    HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()), in.data(), in.size(), mac,
-         &maclen);
+    auto tag = poly1305_openssl(otk_openssl(key, hdr.data()), in);
     std::vector<uint8_t> m(p);
     m.insert(m.end(), hdr.begin(), hdr.end());
-    m.insert(m.end(), mac, mac + maclen);
+    m.insert(m.end(), tag.begin(), tag.end());
     const char magic[] = "MTA1";
     m.insert(m.end(), magic, magic + 4);
     m.push_back(MEMTIRL_BUS_AUTH_VERSION);
@@ -125,7 +157,22 @@ TEST(BusAuth, RoundTripStripsTrailer)
     EXPECT_EQ(c.bad_mac + c.replayed + c.unsigned_msgs + c.unknown_version, 0);
 }
 
-TEST(BusAuth, KnownHmacVectorThroughOpenSSL)
+// draft-irtf-cfrg-xchacha-03, section 2.2.1.
+TEST(BusAuth, HChaCha20MatchesTheDraftVector)
+{
+    uint8_t key[32], nonce[16], out[32];
+    for (int i = 0; i < 32; ++i)
+        key[i] = static_cast<uint8_t>(i);
+    const uint8_t n[16] = {0, 0, 0, 0x09, 0, 0, 0, 0x4a, 0, 0, 0, 0, 0x31, 0x41, 0x59, 0x27};
+    std::memcpy(nonce, n, 16);
+    const uint8_t want[32] = {0x82, 0x41, 0x3b, 0x42, 0x27, 0xb2, 0x7b, 0xfe, 0xd3, 0x0e, 0x42,
+                              0x50, 0x8a, 0x87, 0x7d, 0x73, 0xa0, 0xf9, 0xe4, 0xd5, 0x8a, 0x74,
+                              0xa8, 0x53, 0xc1, 0x2e, 0xc4, 0x13, 0x26, 0xd3, 0xec, 0xdc};
+    ASSERT_EQ(crypto_core_hchacha20(out, nonce, key, nullptr), 0);
+    EXPECT_EQ(0, std::memcmp(out, want, 32));
+}
+
+TEST(BusAuth, TrailerLayout)
 {
     // The trailer layout is fixed: sender, sequence, MAC, magic, version.
     Auth tx(make(1, 0x0102030405060708ull));
@@ -133,12 +180,14 @@ TEST(BusAuth, KnownHmacVectorThroughOpenSSL)
     const uint8_t *t = m.data() + 3;
     EXPECT_EQ(t[0], 1);
     EXPECT_EQ(t[7], 8);
-    EXPECT_EQ(std::string(reinterpret_cast<const char *>(t + 48), 4), "MTA1");
-    EXPECT_EQ(t[52], MEMTIRL_BUS_AUTH_VERSION);
+    EXPECT_EQ(MEMTIRL_BUS_TRAILER_BYTES, 37);
+    EXPECT_EQ(std::string(reinterpret_cast<const char *>(t + 32), 4), "MTA1");
+    EXPECT_EQ(t[36], 2);
+    EXPECT_EQ(t[36], MEMTIRL_BUS_AUTH_VERSION);
     EXPECT_EQ(memtirl_bus_auth_sender(tx.a), 0x0102030405060708ull);
 }
 
-TEST(BusAuth, SignerMatchesIndependentHmac)
+TEST(BusAuth, SignerMatchesIndependentMac)
 {
     const auto key = key_of(3);
     Auth tx(make(3, 77));
@@ -150,11 +199,11 @@ TEST(BusAuth, SignerMatchesIndependentHmac)
     EXPECT_EQ(m, sign_seq(key, 77, seq, "LEARNED_MODEL", p));
 }
 
-// The HMAC is assembled from pre-keyed SHA-256 states: check it against the
-// one-shot HMAC() where SHA-256's padding changes (message lengths around
-// multiples of 64 bytes, with 55 and 56 the last ones that fit one block),
-// for channel names of every length, and for large payloads.
-TEST(BusAuth, SignerMatchesIndependentHmacAtBlockBoundaries)
+// The MAC is streamed in four pieces: check it against the one-shot
+// computation for every alignment of the pieces to Poly1305's 16-byte blocks
+// (payloads 0..299, channel names of every seventh length) and for large
+// payloads.
+TEST(BusAuth, SignerMatchesIndependentMacAtBlockBoundaries)
 {
     const auto key = key_of(5);
     Auth tx(make(5, 99));
@@ -226,7 +275,7 @@ TEST(BusAuth, MagicOrVersionChangesAreClassified)
     Auth tx(make(7)), rx(make(7));
     auto m = sign(tx.a, "C", payload(20));
     auto v = m;
-    v.back() = 2;
+    v.back() = 1;  // version 1 (HMAC-SHA256) is no longer accepted
     EXPECT_EQ(verify(rx.a, "C", v), MEMTIRL_AUTH_UNKNOWN_VERSION);
     auto g = m;
     g[g.size() - 2] ^= 1;
@@ -323,7 +372,7 @@ TEST(BusAuth, WindowEdgesAndOldSequenceAfterSlide)
 
 TEST(BusAuth, WindowExactEdgeWithChosenSequences)
 {
-    // Messages built by an independent HMAC computation with chosen
+    // Messages built by an independent MAC computation with chosen
     // sequences: this checks the MAC construction and the exact edges.
     const auto key = key_of(7);
     const int W = MEMTIRL_BUS_REPLAY_WINDOW;

@@ -3,18 +3,22 @@
 Every memtirl message carries a trailer after its LCM encoding
 (common/bus/include/memtirl/bus_auth.h, docs/security.md):
 
-    [LCM payload][sender u64][sequence u64][HMAC-SHA256 32 bytes]["MTA1"][version u8 = 1]
+    [LCM payload][sender u64][sequence u64][Poly1305 tag 16 bytes]["MTA1"][version u8 = 2]
 
-integers big-endian; the MAC is HMAC-SHA256 under the 256-bit bus key over
-b"memtirl-bus-auth" || version || len(channel) || channel || sender || sequence || payload.
-This module signs and verifies exactly like the C library (a unit test checks
-both directions against it), keeps the same replay window, and Bus wraps the
+integers big-endian; the tag is Poly1305 (RFC 8439) over
+b"memtirl-bus-auth" || version || len(channel) || channel || sender || sequence || payload
+under a one-time key: the first 32 bytes of XChaCha20's keystream under the
+256-bit bus key with the nonce sender || sequence || 8 zero bytes. ChaCha20,
+HChaCha20 and Poly1305 are written out below from their specifications (the
+standard library has none of them; a unit test checks each against its
+published vector), so the cross-check against the C library (libsodium) in
+both directions compares two implementations. This module keeps the same
+replay window as the C library, and Bus wraps the
 PyPI `lcm` package so that every received message is verified, then checked by
 the generated wire check (memtirl.wire_check) before LCM's decoder sees it.
 """
 from __future__ import annotations
 
-import hashlib
 import hmac
 import os
 import secrets
@@ -25,9 +29,9 @@ import time
 from typing import Callable, Dict, Optional, Tuple
 
 KEY_BYTES = 32
-MAC_BYTES = 32
+MAC_BYTES = 16
 TRAILER_BYTES = 8 + 8 + MAC_BYTES + 4 + 1
-VERSION = 1
+VERSION = 2
 MAGIC = b"MTA1"
 DOMAIN = b"memtirl-bus-auth"
 CHANNEL_MAX = 63
@@ -66,13 +70,63 @@ def load_key(path: str) -> bytes:
     return key
 
 
+_M32 = 0xFFFFFFFF
+_SIGMA = struct.unpack("<4I", b"expand 32-byte k")
+
+
+def _chacha_rounds(st: list) -> list:
+    x = list(st)
+
+    def qr(a: int, b: int, c: int, d: int) -> None:
+        x[a] = (x[a] + x[b]) & _M32
+        x[d] ^= x[a]
+        x[d] = ((x[d] << 16) | (x[d] >> 16)) & _M32
+        x[c] = (x[c] + x[d]) & _M32
+        x[b] ^= x[c]
+        x[b] = ((x[b] << 12) | (x[b] >> 20)) & _M32
+        x[a] = (x[a] + x[b]) & _M32
+        x[d] ^= x[a]
+        x[d] = ((x[d] << 8) | (x[d] >> 24)) & _M32
+        x[c] = (x[c] + x[d]) & _M32
+        x[b] ^= x[c]
+        x[b] = ((x[b] << 7) | (x[b] >> 25)) & _M32
+
+    for _ in range(10):
+        qr(0, 4, 8, 12), qr(1, 5, 9, 13), qr(2, 6, 10, 14), qr(3, 7, 11, 15)
+        qr(0, 5, 10, 15), qr(1, 6, 11, 12), qr(2, 7, 8, 13), qr(3, 4, 9, 14)
+    return x
+
+
+def _chacha20_block(key: bytes, counter: int, nonce12: bytes) -> bytes:
+    """RFC 8439, 2.3: one 64-byte keystream block."""
+    st = list(_SIGMA) + list(struct.unpack("<8I", key)) + [counter] + list(struct.unpack("<3I", nonce12))
+    x = _chacha_rounds(st)
+    return struct.pack("<16I", *((x[i] + st[i]) & _M32 for i in range(16)))
+
+
+def _hchacha20(key: bytes, nonce16: bytes) -> bytes:
+    """draft-irtf-cfrg-xchacha, 2.2: the subkey (rounds without the final addition)."""
+    x = _chacha_rounds(list(_SIGMA) + list(struct.unpack("<8I", key)) + list(struct.unpack("<4I", nonce16)))
+    return struct.pack("<8I", *(x[0:4] + x[12:16]))
+
+
+def _poly1305(otk: bytes, msg: bytes) -> bytes:
+    """RFC 8439, 2.5."""
+    r = int.from_bytes(otk[:16], "little") & 0x0FFFFFFC0FFFFFFC0FFFFFFC0FFFFFFF
+    s = int.from_bytes(otk[16:32], "little")
+    p = (1 << 130) - 5
+    acc = 0
+    for i in range(0, len(msg), 16):
+        block = msg[i:i + 16]
+        acc = ((acc + int.from_bytes(block + b"\x01", "little")) * r) % p
+    return ((acc + s) & ((1 << 128) - 1)).to_bytes(16, "little")
+
+
 def _mac(key: bytes, channel: bytes, header16: bytes, payload: bytes) -> bytes:
-    h = hmac.new(key, DOMAIN, hashlib.sha256)
-    h.update(bytes((VERSION, len(channel))))
-    h.update(channel)
-    h.update(header16)
-    h.update(payload)
-    return h.digest()
+    # XChaCha20 with nonce header16 || 0^8: subkey from HChaCha20, then block 0
+    # with the last 8 nonce bytes (zero) as the nonce.
+    otk = _chacha20_block(_hchacha20(key, header16), 0, bytes(12))[:32]
+    return _poly1305(otk, DOMAIN + bytes((VERSION, len(channel))) + channel + header16 + payload)
 
 
 def _channel_bytes(channel: str) -> bytes:

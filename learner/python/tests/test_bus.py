@@ -53,19 +53,56 @@ def test_c_signed_message_is_accepted_by_python(key_file):
     assert v.verify("OTHER", r.stdout)[0] == "bad_mac"
     assert bus.Verifier(os.urandom(32)).verify("LEARN_REQUEST", r.stdout)[0] == "bad_mac"
     assert v.verify("LEARN_REQUEST", payload)[0] == "unsigned"
-    assert v.verify("LEARN_REQUEST", r.stdout[:-1] + b"\x02")[0] == "unknown_version"
+    # Version 1 (HMAC-SHA256) and an unknown 3 are both refused as such.
+    assert v.verify("LEARN_REQUEST", r.stdout[:-1] + b"\x01")[0] == "unknown_version"
+    assert v.verify("LEARN_REQUEST", r.stdout[:-1] + b"\x03")[0] == "unknown_version"
     assert learn_request_t.decode(v.check_recorded("LEARN_REQUEST", r.stdout)[1]).request_id == 42
+
+
+def test_primitives_match_published_vectors():
+    k = bytes(range(32))
+    # RFC 8439, 2.3.2 (ChaCha20 block), 2.5.2 (Poly1305); draft-irtf-cfrg-xchacha-03, 2.2.1 (HChaCha20).
+    assert bus._chacha20_block(k, 1, bytes.fromhex("000000090000004a00000000")).hex() == (
+        "10f1e7e4d13b5915500fdd1fa32071c4c7d1f4c733c068030422aa9ac3d46c4e"
+        "d2826446079faa0914c2d705d98b02a2b5129cd1de164eb9cbd083e8a2503c4e")
+    assert bus._hchacha20(k, bytes.fromhex("000000090000004a0000000031415927")).hex() == (
+        "82413b4227b27bfed30e42508a877d73a0f9e4d58a74a853c12ec41326d3ecdc")
+    otk = bytes.fromhex("85d6be7857556d337f4452fe42d506a80103808afb0db2fd4abff6af4149f51b")
+    assert bus._poly1305(otk, b"Cryptographic Forum Research Group").hex() == "a8061dc1305136c6c22b8baf0c0127a9"
+
+
+def test_every_length_agrees_with_c(key_file):
+    # Poly1305's final partial block and the 16-byte alignment of the pieces:
+    # payload lengths 0..40 and a 3,054-byte demonstration, signed by C.
+    v = bus.Verifier(bus.load_key(key_file))
+    for n in list(range(41)) + [3054]:
+        payload = bytes((i * 37 + 11) & 0xFF for i in range(n))
+        r = c_tool("sign", key_file, "DEMONSTRATION", payload)
+        assert r.returncode == 0
+        assert v.verify("DEMONSTRATION", r.stdout) == ("ok", payload), n
 
 
 def test_window_and_age(key_file):
     key = bus.load_key(key_file)
-    s, v = bus.Signer(key), bus.Verifier(key)
-    msgs = [s.sign("X", b"m%d" % i) for i in range(5)]
-    assert [v.verify("X", m)[0] for m in reversed(msgs)] == ["ok"] * 5
-    assert v.verify("X", msgs[2])[0] == "replayed"
-    # A message signed 60 s ago (sequence = signing time): refused by the age bound of 30 s.
     import struct
     import time
+
+    # Chosen sequences: the window is 128 sequence numbers (microseconds of
+    # signing time), and a pure-Python signature takes longer than that.
+    base = time.time_ns() // 1000
+    v = bus.Verifier(key)
+
+    def signed(sender, seq, payload):
+        hdr = struct.pack(">QQ", sender, seq)
+        return payload + hdr + bus._mac(key, b"X", hdr, payload) + bus.MAGIC + bytes((bus.VERSION,))
+
+    msgs = [signed(7, base + i, b"m%d" % i) for i in range(5)]
+    assert [v.verify("X", m)[0] for m in reversed(msgs)] == ["ok"] * 5
+    assert v.verify("X", msgs[2])[0] == "replayed"
+    assert v.verify("X", signed(7, base + 4 - 128, b"old"))[0] == "replayed"
+    s = bus.Signer(key)
+    assert [v.verify("X", s.sign("X", b"n%d" % i))[0] for i in range(3)] == ["ok"] * 3
+    # A message signed 60 s ago (sequence = signing time): refused by the age bound of 30 s.
     hdr = struct.pack(">QQ", 99, time.time_ns() // 1000 - 60 * 10 ** 6)
     old = b"x" + hdr + bus._mac(key, b"X", hdr, b"x") + bus.MAGIC + bytes((bus.VERSION,))
     assert bus.Verifier(key).verify("X", old)[0] == "replayed"

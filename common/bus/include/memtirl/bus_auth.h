@@ -4,11 +4,15 @@
  * port can publish on any channel. Every memtirl message therefore carries a
  * trailer appended after its LCM encoding:
  *
- *   [LCM payload][sender u64][sequence u64][HMAC-SHA256 32 bytes]["MTA1" magic 4][version u8]
+ *   [LCM payload][sender u64][sequence u64][Poly1305 tag 16 bytes]["MTA1" magic 4][version u8 = 2]
  *
- * (integers big-endian, like LCM's own). The MAC covers a domain tag, the
- * version, the channel name, the sender, the sequence and the payload, so a
- * message signed for one channel is refused on another. Because the trailer
+ * (integers big-endian, like LCM's own). The tag is Poly1305 under a key
+ * used for this message only, the first 32 bytes of XChaCha20's keystream
+ * under the bus key with the nonce sender || sequence || 8 zero bytes. It
+ * covers a domain tag, the version, the channel name, the sender, the
+ * sequence and the payload, so a message signed for one channel is refused on
+ * another. (Version 1 was HMAC-SHA256 with a 32-byte MAC; its messages are
+ * refused as MEMTIRL_AUTH_UNKNOWN_VERSION.) Because the trailer
  * comes after the payload, lcm-spy and the Java decoders (which ignore
  * trailing bytes) still decode every message.
  *
@@ -34,9 +38,9 @@ extern "C" {
 #endif
 
 #define MEMTIRL_BUS_KEY_BYTES 32
-#define MEMTIRL_BUS_MAC_BYTES 32
+#define MEMTIRL_BUS_MAC_BYTES 16
 #define MEMTIRL_BUS_TRAILER_BYTES (8 + 8 + MEMTIRL_BUS_MAC_BYTES + 4 + 1)
-#define MEMTIRL_BUS_AUTH_VERSION 1
+#define MEMTIRL_BUS_AUTH_VERSION 2
 /* Senders remembered for replay protection, and the window of each. */
 #define MEMTIRL_BUS_REPLAY_SLOTS 64
 #define MEMTIRL_BUS_REPLAY_WINDOW 128
@@ -86,7 +90,10 @@ int memtirl_bus_key_generate(const char *path, char *err, size_t errlen);
 
 /**
  * Creates an authenticating object for a key. sender_id 0 picks a random one
- * (each process run should have its own).
+ * (each process run should have its own). A fixed sender_id is for tests
+ * only: two live objects with one key and one sender id could sign two
+ * messages with the same (sender, sequence), i.e. the same Poly1305 key,
+ * which lets an observer forge messages under that one pair.
  * @return the object, or NULL with a message in err.
  */
 memtirl_bus_auth_t *memtirl_bus_auth_create(const uint8_t key[MEMTIRL_BUS_KEY_BYTES],
