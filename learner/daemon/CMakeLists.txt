@@ -1,5 +1,5 @@
 # memtirl-learner: the learning daemon (library memtirl_daemon + executable).
-add_library(memtirl_daemon STATIC src/store.cpp src/validate.cpp src/daemon.cpp src/limiter.cpp
+add_library(memtirl_daemon STATIC src/store.cpp src/store_mirror.cpp src/validate.cpp src/daemon.cpp src/limiter.cpp
                            src/incremental.cpp)
 target_include_directories(memtirl_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(memtirl_daemon PUBLIC memtirl_learner memtirl_domain memtirl_lcmtypes_cpp memtirl_lcmtypes_wire memtirl_proc
@@ -11,7 +11,7 @@ add_executable(memtirl-learner src/main.cpp)
 target_link_libraries(memtirl-learner PRIVATE memtirl_daemon)
 
 if(MEMTIRL_BUILD_TESTS)
-  add_executable(learner_daemon_tests tests/store_test.cpp tests/validate_test.cpp tests/limiter_test.cpp
+  add_executable(learner_daemon_tests tests/store_test.cpp tests/store_mirror_test.cpp tests/validate_test.cpp tests/limiter_test.cpp
                  tests/incremental_test.cpp)
   target_link_libraries(learner_daemon_tests PRIVATE memtirl_daemon GTest::gtest_main)
   # A store written before the store used zlib's CRC (store_test.cpp).

@@ -338,6 +338,16 @@ int Daemon::init()
         std::fprintf(stderr, "memtirl-learner: store: %s\n", s.message().c_str());
         return s.code() == ml::ErrorCode::kIo ? kExitStoreIo : kExitStore;
     }
+    if (rep.log.mirror_repaired > 0)
+        std::fprintf(stderr, "memtirl-learner: store: %zu damaged record(s) of %s restored from its mirror "
+                     "(the first at offset %llu); nothing lost\n", rep.log.mirror_repaired,
+                     store_.log().path().c_str(), (unsigned long long)rep.log.mirror_first_repair);
+    if (rep.log.mirror_fixed > 0)
+        std::fprintf(stderr, "memtirl-learner: store: %zu record(s) of the mirror rewritten from the log\n",
+                     rep.log.mirror_fixed);
+    if (!rep.log.mirror_problem.empty())
+        std::fprintf(stderr, "memtirl-learner: store: no mirror (%s): every record has one copy only\n",
+                     rep.log.mirror_problem.c_str());
     if (rep.log.truncated) {
         char buf[512];
         char lost[96] = "";

@@ -17,6 +17,7 @@
 #include "memtirl/daemon/validate.hpp"
 #include "memtirl/learned_model_t.hpp"
 #include "memtirl/learner/model_file.hpp"
+#include "store_mirror.hpp"
 
 namespace memtirl::daemon {
 
@@ -131,10 +132,11 @@ uint32_t crc32(uint32_t crc, const void *data, size_t n)
 RecordLog::~RecordLog() { close(); }
 
 RecordLog::RecordLog(RecordLog &&o) noexcept
-    : fd_(o.fd_), path_(std::move(o.path_)), size_(o.size_), staged_(std::move(o.staged_)),
-      staged_count_(o.staged_count_)
+    : fd_(o.fd_), mirror_fd_(o.mirror_fd_), path_(std::move(o.path_)), size_(o.size_),
+      staged_(std::move(o.staged_)), staged_count_(o.staged_count_)
 {
     o.fd_ = -1;
+    o.mirror_fd_ = -1;
     o.staged_count_ = 0;
 }
 
@@ -143,6 +145,8 @@ RecordLog &RecordLog::operator=(RecordLog &&o) noexcept
     if (this != &o) {
         close();
         fd_ = o.fd_;
+        mirror_fd_ = o.mirror_fd_;
+        o.mirror_fd_ = -1;
         path_ = std::move(o.path_);
         size_ = o.size_;
         staged_ = std::move(o.staged_);
@@ -156,7 +160,9 @@ RecordLog &RecordLog::operator=(RecordLog &&o) noexcept
 void RecordLog::close()
 {
     if (fd_ >= 0) ::close(fd_);
+    if (mirror_fd_ >= 0) ::close(mirror_fd_);
     fd_ = -1;
+    mirror_fd_ = -1;
     staged_.clear();
     staged_count_ = 0;
 }
@@ -376,9 +382,23 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
     LoadReport rep;
     int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) return io_error("open", path);
+    // The mirror first: whatever it restores is then read like any record.
+    int mfd = ::open(mirror::path_of(path).c_str(), O_RDWR | O_CLOEXEC);
     auto fail = [&](Status st) {
         ::close(fd);
+        if (mfd >= 0) ::close(mfd);
         return st;
+    };
+    mirror::Pass pass;
+    if (mfd >= 0 && !mirror::reconcile(fd, mfd, &pass)) return fail(io_error("repairing from the mirror", path));
+    rep.mirror_repaired = pass.log_repaired;
+    rep.mirror_first_repair = pass.first_repair;
+    rep.mirror_fixed = pass.mirror_fixed;
+    auto attach_mirror = [&](uint64_t size) {
+        std::string why;
+        mirror_fd_ = mirror::attach(fd, path, size, mfd, pass.problem.empty() ? pass.verified_to : 0, &why);
+        mfd = -1;
+        rep.mirror_problem = pass.problem.empty() ? why : pass.problem + (why.empty() ? "" : "; " + why);
     };
     struct stat sb;
     if (fstat(fd, &sb) != 0) return fail(io_error("fstat", path));
@@ -401,6 +421,7 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
         path_ = path;
         size_ = sizeof kStoreMagic;
         rep.valid_bytes = size_;
+        attach_mirror(size_);
         if (report) *report = rep;
         return Status::ok();
     }
@@ -494,6 +515,7 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
     path_ = path;
     size_ = valid;
     rep.valid_bytes = valid;
+    attach_mirror(valid);
     if (report) *report = rep;
     return Status::ok();
 }
@@ -534,11 +556,17 @@ Status RecordLog::commit()
 {
     if (staged_count_ == 0) return Status::ok();
     if (fd_ < 0) return Status::error(memtirl::learner::ErrorCode::kInternal, "store not open");
+    const std::string mpath = mirror::path_of(path_);
     Status st = write_all(fd_, staged_.data(), staged_.size(), path_);
+    if (st && mirror_fd_ >= 0 && !mirror::write_at(mirror_fd_, staged_.data(), staged_.size(), size_))
+        st = io_error("write", mpath);
     if (st && fdatasync(fd_) != 0) st = io_error("fdatasync", path_);
+    if (st && mirror_fd_ >= 0 && fdatasync(mirror_fd_) != 0) st = io_error("fdatasync", mpath);
     if (!st) {
-        // Cut back so the log never holds records the caller thinks failed.
+        // Cut back so the log never holds records the caller thinks failed;
+        // acknowledged means in both copies.
         if (ftruncate(fd_, off_t(size_)) == 0) fdatasync(fd_);
+        if (mirror_fd_ >= 0 && ftruncate(mirror_fd_, off_t(size_)) == 0) fdatasync(mirror_fd_);
         lseek(fd_, off_t(size_), SEEK_SET);
         discard_staged();
         return st;
@@ -709,9 +737,12 @@ Status DemoStore::rewrite(const std::string &path, const std::vector<Span> &keep
         return st;
     }
     sync_dir_of(path);
+    // The old mirror has the old layout: the open below copies the new log.
+    ::unlink(mirror::path_of(path).c_str());
     LoadReport again;
     Status s = log_.open(path, [](uint32_t, const uint8_t *, uint32_t, uint64_t) { return true; }, &again);
     if (!s) return s;
+    if (!again.mirror_problem.empty()) rep->log.mirror_problem = again.mirror_problem;
     rep->bytes_before_compaction = before;
     rep->bytes_after_compaction = log_.size();
     return Status::ok();
@@ -744,6 +775,7 @@ Status DemoStore::open(const std::string &dir, const StoreLimits &limits, OpenRe
     const std::string path = dir + "/store.log";
     // A crash during a rewrite leaves the old log intact and a partial new one.
     ::unlink((path + ".compact").c_str());
+    ::unlink((mirror::path_of(path) + ".tmp").c_str());
     OpenReport rep;
     Status s = mark_.open(dir + "/model-id", &rep.id_mark_damaged);
     if (!s) return s;

@@ -42,6 +42,11 @@ void write_file(const std::string &p, const std::vector<uint8_t> &b)
     f.write(reinterpret_cast<const char *>(b.data()), std::streamsize(b.size()));
 }
 
+// Most tests here damage the log to test its recovery rules, which apply
+// when no intact copy exists: remove the mirror first (MirrorRestores* test
+// the mirror itself).
+void drop_mirror(const std::string &log) { ::unlink((log + ".mirror").c_str()); }
+
 StageResult stage(DemoStore &s, int64_t id, int steps = 50)
 {
     auto m = random_demo(id, steps, uint64_t(id) * 31 + 1);
@@ -157,8 +162,10 @@ TEST(Store, AStoreWrittenBeforeZlibLoadsUnchanged)
     EXPECT_TRUE(s.last_model().empty());
     EXPECT_EQ(s.last_model_id(), rep.id_from_mark);
     EXPECT_GE(rep.id_from_mark, 2);
-    // Nothing was rewritten, and a new id follows the old ones.
+    // Nothing was rewritten, the store got its mirror, and a new id follows the old ones.
     EXPECT_EQ(read_file(dir.path + "/store.log"), before);
+    EXPECT_TRUE(s.log().has_mirror());
+    EXPECT_EQ(read_file(dir.path + "/store.log.mirror"), before);
     auto next = s.reserve_model_id();
     ASSERT_TRUE(next.has_value());
     EXPECT_EQ(*next, rep.id_from_mark + 1);
@@ -257,6 +264,7 @@ TEST(Store, TornTailIsCutAtEveryPossibleLength)
     ASSERT_EQ(bytes.size(), full);
     // Every prefix that ends inside the last record is a torn write.
     for (uint64_t cut = good + 1; cut < full; ++cut) {
+        drop_mirror(log); // the damage path: no second copy
         write_file(log, std::vector<uint8_t>(bytes.begin(), bytes.begin() + long(cut)));
         DemoStore s;
         DemoStore::OpenReport rep;
@@ -293,6 +301,7 @@ TEST(Store, CorruptionInTheMiddleLosesOnlyTheDamagedRecordAndDegrades)
     }
     auto bytes = read_file(log);
     bytes[after_two + kRecordHeaderBytes + 40] ^= 0x01; // one bit in record 3's payload
+    drop_mirror(log); // the damage path: no second copy
     write_file(log, bytes);
     {
         DemoStore s;
@@ -358,6 +367,7 @@ TEST(Store, ACrashBetweenSavingTheDamageAndTheRewriteCountsItOnce)
     }
     auto bytes = read_file(log);
     bytes[after_two + kRecordHeaderBytes + 40] ^= 0x01;
+    drop_mirror(log); // the damage path: no second copy
     write_file(log, bytes);
     std::string first_file;
     {
@@ -367,6 +377,7 @@ TEST(Store, ACrashBetweenSavingTheDamageAndTheRewriteCountsItOnce)
         first_file = rep.damage_file;
         ASSERT_FALSE(first_file.empty());
     }
+    drop_mirror(log); // the damage path: no second copy
     write_file(log, bytes); // as if the rename of the rewritten log never happened
     DemoStore s;
     DemoStore::OpenReport rep;
@@ -394,6 +405,7 @@ TEST(Store, ATailOfSeveralBadRecordsIsDamageNotATornAppend)
     auto bytes = read_file(log);
     bytes[ends[2]] ^= 0xFF;                          // record 4's magic
     bytes[ends[3] + kRecordHeaderBytes + 30] ^= 0x01; // record 5's payload
+    drop_mirror(log); // the damage path: no second copy
     write_file(log, bytes);
     DemoStore s;
     DemoStore::OpenReport rep;
@@ -429,6 +441,7 @@ TEST(Store, AValidRecordOfUnknownTypeInTheMiddleIsOneLostRecord)
     const uint8_t rec[] = {0x4d, 0x52, 0x45, 0x43, 7, 0, 0, 0, 5, 0, 0, 0, uint8_t(crc), uint8_t(crc >> 8),
                            uint8_t(crc >> 16), uint8_t(crc >> 24), 1, 2, 3, 4, 5};
     bytes.insert(bytes.end(), rec, rec + sizeof rec);
+    drop_mirror(log); // the damage path: no second copy
     write_file(log, bytes);
     {
         DemoStore s;
@@ -442,6 +455,7 @@ TEST(Store, AValidRecordOfUnknownTypeInTheMiddleIsOneLostRecord)
     std::vector<uint8_t> mid(good.begin(), good.begin() + long(first_end));
     mid.insert(mid.end(), rec, rec + sizeof rec);
     mid.insert(mid.end(), good.begin() + long(first_end), good.end());
+    drop_mirror(log); // the damage path: no second copy
     write_file(log, mid);
     DemoStore s;
     DemoStore::OpenReport rep;
@@ -495,6 +509,7 @@ TEST(Store, ModelIdsAreNeverReusedAfterCorruptionOrTruncationAnywhere)
             } else {
                 damaged.resize(off);
             }
+            drop_mirror(log); // the damage path: no second copy
             write_file(log, damaged);
             write_file(dir.path + "/model-id", mark);
             ASSERT_EQ(std::system(("rm -f '" + dir.path + "'/store.log.*").c_str()), 0);
@@ -543,7 +558,7 @@ TEST(Store, TheIdMarkAloneOrTheLogAloneIsEnough)
         ASSERT_TRUE(s.reserve_model_id().has_value());
         ASSERT_TRUE(s.reserve_model_id().has_value());
     }
-    ASSERT_EQ(std::system(("rm -f '" + dir.path + "'/store.log").c_str()), 0);
+    ASSERT_EQ(std::system(("rm -f '" + dir.path + "'/store.log '" + dir.path + "'/store.log.mirror").c_str()), 0);
     {
         DemoStore s;
         ASSERT_TRUE(s.open(dir.path, 1000, nullptr).is_ok());
@@ -670,6 +685,7 @@ TEST(Store, GarbageAfterTheLastRecordAndBadLengthsAreCut)
             tail = {0x4d, 0x52, 0x45, 0x43, 1, 0, 0, 0, 0xff, 0xff, 0xff, 0x7f, 0, 0, 0, 0};
         }
         bytes.insert(bytes.end(), tail.begin(), tail.end());
+        drop_mirror(log); // the damage path: no second copy
         write_file(log, bytes);
         DemoStore s;
         DemoStore::OpenReport rep;

@@ -73,12 +73,24 @@ struct LoadReport {
     std::vector<Span> damaged;
     size_t lost_records = 0;   ///< records lost in @ref damaged (record magics found there, at least 1 per region)
     std::string damage_problem; ///< what was wrong with the first damaged region
+    /** Records damaged in the log but intact in its mirror
+     *  (PATH.mirror), restored in place before anything else was read. */
+    size_t mirror_repaired = 0;
+    uint64_t mirror_first_repair = 0; ///< offset of the first of them
+    size_t mirror_fixed = 0;          ///< records of the mirror rewritten from the log
+    /** Why the log has no mirror from now on (empty when it has one). */
+    std::string mirror_problem;
 };
 
 /**
  * Append-only record log in one file. Record layout (little-endian):
  * u32 magic "MREC", u32 type, u32 payload length, u32 CRC-32 over the type,
  * the length and the payload; then the payload.
+ *
+ * Every commit writes the same bytes to a second file, PATH.mirror, at the
+ * same offset, and syncs both before it returns: an acknowledged record has
+ * two copies, so damage to any one region of either file loses nothing
+ * (open() restores each record from whichever copy is intact).
  */
 class RecordLog {
 public:
@@ -104,6 +116,9 @@ public:
      * is cut off with ftruncate + fsync: when it holds one record it is the
      * torn tail of an interrupted append, copied to PATH.corrupt-<unix time>;
      * when it holds more it is damage, saved to DIR/store.log.damaged-*.
+     * Before all that, the records are compared with the mirror's, and each
+     * one valid in only one of the two files is copied into the other; at
+     * the end the mirror is made equal to the log (created if absent).
      * Fails only on I/O errors or when the file is not a store.
      */
     Status open(const std::string &path, const Visitor &visit, LoadReport *report);
@@ -131,10 +146,13 @@ public:
     /** The open file, for copying damaged regions out before a rewrite. */
     int fd_for_damage() const { return fd_; }
     bool is_open() const { return fd_ >= 0; }
+    /** False when the mirror could not be created or written (one copy only). */
+    bool has_mirror() const { return mirror_fd_ >= 0; }
     void close();
 
 private:
     int fd_ = -1;
+    int mirror_fd_ = -1;
     std::string path_;
     uint64_t size_ = 0;
     std::vector<uint8_t> staged_;
