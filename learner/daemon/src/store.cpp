@@ -374,6 +374,37 @@ Status write_damage_file(int fd, const std::string &dir, const std::vector<Span>
     return Status::ok();
 }
 
+/** Cuts the damaged tail [start, file_size) off the log, saved aside first:
+ *  one bad record is a torn append (PATH.corrupt-*), several are damage
+ *  (a damage file). False on an I/O error of the cut itself. */
+bool cut_tail(int fd, const std::string &path, uint64_t start, uint64_t file_size,
+              const std::string &first_problem, LoadReport *rep)
+{
+    rep->truncated = true;
+    rep->problem = first_problem;
+    rep->cut_bytes = file_size - start;
+    size_t n = 0;
+    if (!count_records(fd, start, file_size, &n)) return false;
+    if (n <= 1) {
+        // One bad record: what an interrupted append leaves (its complete
+        // records before it are valid), never acknowledged. Keep the cut
+        // bytes for a human; failing to save them must not stop the repair.
+        rep->cut_records = n;
+        char suffix[48];
+        std::snprintf(suffix, sizeof suffix, ".corrupt-%lld", static_cast<long long>(time(nullptr)));
+        const std::string saved = path + suffix;
+        if (copy_range(fd, start, file_size, saved)) rep->saved_tail = saved;
+    } else {
+        // Several records gone at the end cannot come from an interrupted
+        // append: damage, saved and counted like damage in the middle.
+        rep->tail_lost_records = n;
+        Status w = write_damage_file(fd, dir_of(path), {Span{start, file_size - start}}, n, &rep->saved_tail);
+        if (!w) rep->problem += " (the damaged tail could not be saved: " + w.message() + ")";
+        rep->tail_damage_saved = bool(w);
+    }
+    return ftruncate(fd, off_t(start)) == 0 && fsync(fd) == 0;
+}
+
 } // namespace
 
 Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport *report)
@@ -484,30 +515,8 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
 
     if (in_damage) {
         // No valid record follows: the tail is cut off.
-        rep.truncated = true;
-        rep.problem = first_problem;
-        rep.cut_bytes = file_size - damage_start;
-        size_t n = 0;
-        if (!count_records(fd, damage_start, file_size, &n)) return fail(io_error("read", path));
         valid = damage_start;
-        if (n <= 1) {
-            // One bad record: what an interrupted append leaves (its complete
-            // records before it are valid), never acknowledged. Keep the cut
-            // bytes for a human; failing to save them must not stop the repair.
-            rep.cut_records = n;
-            char suffix[48];
-            std::snprintf(suffix, sizeof suffix, ".corrupt-%lld", static_cast<long long>(time(nullptr)));
-            const std::string saved = path + suffix;
-            if (copy_range(fd, valid, file_size, saved)) rep.saved_tail = saved;
-        } else {
-            // Several records gone at the end cannot come from an interrupted
-            // append: damage, saved and counted like damage in the middle.
-            rep.tail_lost_records = n;
-            Status w = write_damage_file(fd, dir_of(path), {Span{valid, file_size - valid}}, n, &rep.saved_tail);
-            if (!w) rep.problem += " (the damaged tail could not be saved: " + w.message() + ")";
-            rep.tail_damage_saved = bool(w);
-        }
-        if (ftruncate(fd, off_t(valid)) != 0 || fsync(fd) != 0)
+        if (!cut_tail(fd, path, damage_start, file_size, first_problem, &rep))
             return fail(io_error("truncating the corrupt tail of", path));
     }
     if (lseek(fd, off_t(valid), SEEK_SET) < 0) return fail(io_error("lseek", path));
