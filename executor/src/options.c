@@ -176,6 +176,10 @@ int exd_parse_options(int argc, char **argv, options_t *o)
         case O_MULTI: o->multi_host = 1; break;
         case O_FOLLOW:
             o->follow_models = 0;
+            // getopt attaches an optional argument only as --follow=N; the help's
+            // "--follow N" form is taken here when the next word is a number.
+            if (!a && optind < argc && argv[optind][0] >= '0' && argv[optind][0] <= '9')
+                a = argv[optind++];
             if (a)
                 bad |= mt_opt_int(PROG, n, a, 1, 1000000, &o->follow_models);
             break;

@@ -3,8 +3,7 @@
 # simulator (docs/executor.md, "Following the learner"): the executor
 # evaluates the learner's first model, waits, and when the learner publishes
 # a second one evaluates that one too; every SORT_OUTCOME names the model it
-# evaluated, and --follow=2 ends the executor (exit 0) after the second table
-# (getopt: the optional N must be attached with "=", "--follow 2" is refused).
+# evaluated, and --follow 2 ends the executor (exit 0) after the second table.
 # The learner re-publishes its last model every second (--republish 1, which
 # also covers an executor that subscribed after the first publication): a
 # model heard again must not be evaluated again.
@@ -68,7 +67,7 @@ pids+=($!)
 start_learner
 "$bin/memtirl-sort-table" --lcm-url "$url" --csv "$work/outcomes.csv" --label follow >"$work/table.log" 2>&1 &
 pids+=($!)
-"$bin/memtirl-executor" --lcm-url "$url" --mode evaluate --follow=2 --batches 1 --seed 1 \
+"$bin/memtirl-executor" --lcm-url "$url" --mode evaluate --follow 2 --batches 1 --seed 1 \
   --model-timeout 120 --startup-timeout 30 >"$work/executor.log" 2>&1 &
 exec_pid=$!
 

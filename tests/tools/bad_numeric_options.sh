@@ -42,6 +42,8 @@ check --step 0.5 "$bin/memtirl-sim" --step 0.5
 check --steps 50x "$bin/memtirl-executor" --steps 50x
 check --result-timeout 1e300 "$bin/memtirl-executor" --result-timeout 1e300
 check --max-failures " 5" "$bin/memtirl-executor" --max-failures " 5"
+check --follow 2x "$bin/memtirl-executor" --mode evaluate --follow 2x
+check --follow 0 "$bin/memtirl-executor" --mode evaluate --follow=0
 check --steps 2.5 "$bin/memtirl-learner" --steps 2.5
 check --max-demos 99999999999999999999 "$bin/memtirl-learner" --max-demos 99999999999999999999
 check --status-hz inf "$bin/memtirl-learner" --status-hz inf
