@@ -1,5 +1,5 @@
 # memtirl: the command-line client of the learner daemon.
-add_executable(memtirl memtirl.cpp learn_files.cpp)
+add_executable(memtirl memtirl.cpp cli_common.cpp cmd_learn.cpp cmd_status.cpp learn_files.cpp)
 target_link_libraries(memtirl PRIVATE memtirl_proc memtirl_domain memtirl_lcmtypes_cpp memtirl_lcmtypes_wire memtirl_bus PkgConfig::LCM memtirl_learner)
 
 if(MEMTIRL_BUILD_TESTS AND TARGET memtirl-experiment AND TARGET memtirl)
