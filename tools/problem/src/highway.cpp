@@ -37,7 +37,12 @@ HighwayState highway_decode(int s, int lanes, int cells)
     return st;
 }
 
-bool make_highway(const HighwayParams &h, Problem &p, std::string &err)
+namespace {
+
+using Traffic = std::vector<std::pair<std::vector<int>, double>>;
+
+/** Checks @p h; @p appear gets the per-lane appearance probabilities (defaulted when not given). */
+bool check_highway(const HighwayParams &h, std::vector<double> &appear, std::string &err)
 {
     const int L = h.lanes, G = h.cells;
     if (L < 1 || L > 6)
@@ -51,7 +56,7 @@ bool make_highway(const HighwayParams &h, Problem &p, std::string &err)
     if (h.car_size < 1 || G - 2 * h.car_size < 1)
         return err = "--car-size must be in 1.." + std::to_string((G - 1) / 2) +
                      " (the collision zone must lie inside the lane)", false;
-    std::vector<double> appear = h.appear;
+    appear = h.appear;
     if (appear.empty())
         appear = L == 3 ? std::vector<double>{0.4, 0.6, 0.8} : std::vector<double>(L, 0.5);
     if (static_cast<int>(appear.size()) != L)
@@ -68,10 +73,16 @@ bool make_highway(const HighwayParams &h, Problem &p, std::string &err)
         return err = "--horizon must be in 1..1000000", false;
     if (h.drivers.empty())
         return err = "--drivers needs at least one of fast, safe, demolition", false;
+    return true;
+}
 
+/** Sizes, names, start state; phi zeroed. */
+void highway_header(const HighwayParams &h, Problem &p)
+{
+    const int L = h.lanes, G = h.cells;
     p = Problem();
     p.kind = "highway";
-    p.num_states = static_cast<int>(states);
+    p.num_states = static_cast<int>(2.0 * L * std::pow(static_cast<double>(G), L));
     p.num_actions = 5;
     p.num_features = 1 + L + 2;
     p.discount = h.discount;
@@ -82,78 +93,96 @@ bool make_highway(const HighwayParams &h, Problem &p, std::string &err)
         p.feature_names.push_back("Lane" + std::to_string(l));
     p.feature_names.push_back("SpeedSlow");
     p.feature_names.push_back("SpeedFast");
-    const int F = p.num_features;
-    const int zone_lo = G - 2 * h.car_size, zone_hi = G - 2;
     p.support = FeatureSupport::kState;
-    p.phi.assign(static_cast<size_t>(p.num_states) * F, 0.0);
+    p.phi.assign(static_cast<size_t>(p.num_states) * p.num_features, 0.0);
     p.start.assign(p.num_states, 0.0);
     p.start[highway_encode({0, L / 2, std::vector<int>(L, 0)}, L, G)] = 1.0;
+}
 
-    for (int s = 0; s < p.num_states; ++s) {
-        HighwayState st = highway_decode(s, L, G);
-        std::string name = std::string("speed=") + (st.speed ? "fast" : "slow") +
-                           " lane=" + std::to_string(st.lane) + " cars=";
-        for (int l = 0; l < L; ++l)
-            name += (l ? "," : "") + std::to_string(st.cars[l]);
-        p.state_names.push_back(name);
-        double *f = &p.phi[static_cast<size_t>(s) * F];
-        int mine = st.cars[st.lane];
-        f[0] = (mine >= zone_lo && mine <= zone_hi) ? 1.0 : 0.0;
-        f[1 + st.lane] = 1.0;
-        f[1 + L + st.speed] = 1.0;
+/** State @p s's name and features. */
+void highway_state(const HighwayParams &h, int s, const HighwayState &st, Problem &p)
+{
+    const int L = h.lanes, G = h.cells, F = p.num_features;
+    const int zone_lo = G - 2 * h.car_size, zone_hi = G - 2;
+    std::string name = std::string("speed=") + (st.speed ? "fast" : "slow") +
+                       " lane=" + std::to_string(st.lane) + " cars=";
+    for (int l = 0; l < L; ++l)
+        name += (l ? "," : "") + std::to_string(st.cars[l]);
+    p.state_names.push_back(name);
+    double *f = &p.phi[static_cast<size_t>(s) * F];
+    int mine = st.cars[st.lane];
+    f[0] = (mine >= zone_lo && mine <= zone_hi) ? 1.0 : 0.0;
+    f[1 + st.lane] = 1.0;
+    f[1 + L + st.speed] = 1.0;
+}
 
-        // The other cars: everyone present moves closer by the current speed;
-        // at most one empty lane gets a new car (their code's reading, which
-        // gives the probability of two or more arrivals to "no arrival").
-        std::vector<int> moved(L);
-        for (int l = 0; l < L; ++l) {
-            int y = st.cars[l];
-            if (y > 0) {
-                y += st.speed + 1;
-                if (y > G - 1)
-                    y = 0;
-            }
-            moved[l] = y;
+/**
+ * The other cars' next positions with their probabilities: everyone present
+ * moves closer by the current speed; at most one empty lane gets a new car
+ * (their code's reading, which gives the probability of two or more arrivals
+ * to "no arrival").
+ */
+Traffic highway_traffic(const HighwayState &st, const std::vector<double> &appear, int L, int G)
+{
+    std::vector<int> moved(L);
+    for (int l = 0; l < L; ++l) {
+        int y = st.cars[l];
+        if (y > 0) {
+            y += st.speed + 1;
+            if (y > G - 1)
+                y = 0;
         }
-        std::vector<std::pair<std::vector<int>, double>> traffic;
-        double total = 0.0;
-        for (int l = 0; l < L; ++l) {
-            if (st.cars[l] != 0)
-                continue;
-            double q = appear[l];
-            for (int o = 0; o < L; ++o)
-                if (o != l && st.cars[o] == 0)
-                    q *= 1.0 - appear[o];
-            std::vector<int> y = moved;
-            y[l] = 1;
-            traffic.emplace_back(y, q);
-            total += q;
-        }
-        traffic.emplace_back(moved, 1.0 - total);
-
-        for (int a = 0; a < 5; ++a) {
-            int speed = st.speed, lane = st.lane;
-            double success = 1.0;
-            switch (a) {
-            case kLeft: lane = std::max(0, lane - 1); break;
-            case kRight: lane = std::min(L - 1, lane + 1); break;
-            case kFaster: speed = 1; break;
-            case kSlower: speed = 0; break;
-            default: break;
-            }
-            if (st.speed == 1 && (a == kLeft || a == kRight))
-                success = h.lane_success;
-            if (st.speed == 1 && (a == kFaster || a == kSlower))
-                success = h.speed_success;
-            std::vector<std::pair<int, double>> out;
-            for (const auto &[cars, q] : traffic) {
-                out.emplace_back(highway_encode({speed, lane, cars}, L, G), q * success);
-                out.emplace_back(highway_encode({st.speed, st.lane, cars}, L, G), q * (1.0 - success));
-            }
-            p.add_row(s, a, out);
-        }
+        moved[l] = y;
     }
+    Traffic traffic;
+    double total = 0.0;
+    for (int l = 0; l < L; ++l) {
+        if (st.cars[l] != 0)
+            continue;
+        double q = appear[l];
+        for (int o = 0; o < L; ++o)
+            if (o != l && st.cars[o] == 0)
+                q *= 1.0 - appear[o];
+        std::vector<int> y = moved;
+        y[l] = 1;
+        traffic.emplace_back(y, q);
+        total += q;
+    }
+    traffic.emplace_back(moved, 1.0 - total);
+    return traffic;
+}
 
+/** The five rows of state @p s: the agent's change (which may fail when fast) times the traffic. */
+void highway_rows(const HighwayParams &h, int s, const HighwayState &st, const Traffic &traffic, Problem &p)
+{
+    const int L = h.lanes, G = h.cells;
+    for (int a = 0; a < 5; ++a) {
+        int speed = st.speed, lane = st.lane;
+        double success = 1.0;
+        switch (a) {
+        case kLeft: lane = std::max(0, lane - 1); break;
+        case kRight: lane = std::min(L - 1, lane + 1); break;
+        case kFaster: speed = 1; break;
+        case kSlower: speed = 0; break;
+        default: break;
+        }
+        if (st.speed == 1 && (a == kLeft || a == kRight))
+            success = h.lane_success;
+        if (st.speed == 1 && (a == kFaster || a == kSlower))
+            success = h.speed_success;
+        std::vector<std::pair<int, double>> out;
+        for (const auto &[cars, q] : traffic) {
+            out.emplace_back(highway_encode({speed, lane, cars}, L, G), q * success);
+            out.emplace_back(highway_encode({st.speed, st.lane, cars}, L, G), q * (1.0 - success));
+        }
+        p.add_row(s, a, out);
+    }
+}
+
+/** One behaviour per --drivers name. */
+bool highway_drivers(const HighwayParams &h, Problem &p, std::string &err)
+{
+    const int L = h.lanes, F = p.num_features;
     for (const std::string &d : h.drivers) {
         std::vector<double> w(F, 0.0);
         std::string desc;
@@ -178,6 +207,22 @@ bool make_highway(const HighwayParams &h, Problem &p, std::string &err)
         p.behaviours.push_back({d, desc, w});
     }
     return true;
+}
+
+}  // namespace
+
+bool make_highway(const HighwayParams &h, Problem &p, std::string &err)
+{
+    std::vector<double> appear;
+    if (!check_highway(h, appear, err))
+        return false;
+    highway_header(h, p);
+    for (int s = 0; s < p.num_states; ++s) {
+        HighwayState st = highway_decode(s, h.lanes, h.cells);
+        highway_state(h, s, st, p);
+        highway_rows(h, s, st, highway_traffic(st, appear, h.lanes, h.cells), p);
+    }
+    return highway_drivers(h, p, err);
 }
 
 }  // namespace memtirl::problem

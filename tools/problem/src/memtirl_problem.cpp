@@ -225,20 +225,12 @@ int usage_error(const std::string &msg)
     return kExitUsage;
 }
 
-}  // namespace
+// Helpers below return an exit code, or kGoOn when main should carry on.
+constexpr int kGoOn = -1;
 
-int main(int argc, char **argv)
+/** argv[2..] into @p args, each checked against the common and @p kind options. */
+int parse_args(int argc, char **argv, const std::string &kind, const std::vector<Opt> &kind_opts, Args &args)
 {
-    if (argc < 2)
-        return usage(stderr), kExitUsage;
-    std::string kind = argv[1];
-    if (kind == "-h" || kind == "--help")
-        return usage(stdout), kExitOk;
-    auto kit = kKinds.find(kind);
-    if (kit == kKinds.end())
-        return usage_error("unknown problem kind '" + kind +
-                           "' (gridworld, highway, objectworld, garnet)");
-    Args args;
     for (int i = 2; i < argc; ++i) {
         std::string a = argv[i];
         if (a == "-h" || a == "--help")
@@ -254,7 +246,7 @@ int main(int argc, char **argv)
         }
         const Opt *o = find_opt(kCommon, name);
         if (!o)
-            o = find_opt(kit->second, name);
+            o = find_opt(kind_opts, name);
         if (!o)
             return usage_error("--" + name + " is not an option of " + kind);
         if (args.has(name))
@@ -270,7 +262,13 @@ int main(int argc, char **argv)
         }
         args.values[name] = value;
     }
-    std::string prefix, mdp_out, beh_out;
+    return kGoOn;
+}
+
+/** The two output paths, from --out or from --mdp-out and --behaviours-out. */
+int output_paths(Args &args, std::string &mdp_out, std::string &beh_out)
+{
+    std::string prefix;
     args.get("out", prefix);
     args.get("mdp-out", mdp_out);
     args.get("behaviours-out", beh_out);
@@ -284,70 +282,83 @@ int main(int argc, char **argv)
     }
     if (mdp_out.empty() || beh_out.empty())
         return usage_error("say where to write: --out PREFIX, or --mdp-out FILE and --behaviours-out FILE");
+    return kGoOn;
+}
 
-    Problem p;
+int build_gridworld(Args &args, Problem &p)
+{
+    GridworldParams g;
     std::string err;
-    bool ok = false;
-    if (kind == "gridworld") {
-        GridworldParams g;
-        if (!args.get("size", g.size) || !args.get("block", g.block) || !args.get("slip", g.slip) ||
-            !args.get("experts", g.experts) || !args.get("nonzero", g.nonzero) ||
-            !args.get("seed", g.seed) || !args.get("discount", g.discount) ||
-            !args.get("horizon", g.horizon))
-            return usage_error(args.error);
-        if (args.has("nonzero") && g.nonzero < 0)
-            return usage_error("--nonzero must not be negative");
-        ok = make_gridworld(g, p, err);
-    } else if (kind == "highway") {
-        HighwayParams h;
-        uint64_t seed = 0;
-        if (!args.get("lanes", h.lanes) || !args.get("cells", h.cells) ||
-            !args.get("car-size", h.car_size) || !args.get("appear", h.appear) ||
-            !args.get("lane-success", h.lane_success) ||
-            !args.get("speed-success", h.speed_success) || !args.get("drivers", h.drivers) ||
-            !args.get("seed", seed) || !args.get("discount", h.discount) ||
-            !args.get("horizon", h.horizon))
-            return usage_error(args.error);
-        ok = make_highway(h, p, err);
-    } else if (kind == "objectworld") {
-        ObjectworldParams o;
-        if (!args.get("size", o.size) || !args.get("inner-colours", o.inner_colours) ||
-            !args.get("outer-colours", o.outer_colours) || !args.get("placement", o.placement) ||
-            !args.get("determinism", o.determinism) || !args.get("experts", o.experts) ||
-            !args.get("reward-model", o.reward_model) || !args.get("nonzero", o.nonzero) ||
-            !args.get("seed", o.seed) || !args.get("discount", o.discount) ||
-            !args.get("horizon", o.horizon))
-            return usage_error(args.error);
-        if (args.has("nonzero") && o.nonzero < 0)
-            return usage_error("--nonzero must not be negative");
-        if (args.has("nonzero") && o.reward_model != "random")
-            return usage_error("--nonzero applies to --reward-model random only");
-        o.continuous = args.has("continuous");
-        ok = make_objectworld(o, p, err);
-    } else {
-        GarnetParams g;
-        std::string support = "state-action";
-        if (!args.get("states", g.states) || !args.get("actions", g.actions) ||
-            !args.get("branching", g.branching) || !args.get("features", g.features) ||
-            !args.get("feature-type", g.feature_type) || !args.get("feature-support", support) ||
-            !args.get("start", g.start) || !args.get("experts", g.experts) ||
-            !args.get("nonzero", g.nonzero) || !args.get("seed", g.seed) ||
-            !args.get("discount", g.discount) || !args.get("horizon", g.horizon))
-            return usage_error(args.error);
-        if (args.has("nonzero") && g.nonzero < 0)
-            return usage_error("--nonzero must not be negative");
-        if (support == "state")
-            g.support = FeatureSupport::kState;
-        else if (support != "state-action")
-            return usage_error("--feature-support must be state or state-action");
-        ok = make_garnet(g, p, err);
-    }
-    if (!ok)
-        return usage_error(err);
+    if (!args.get("size", g.size) || !args.get("block", g.block) || !args.get("slip", g.slip) ||
+        !args.get("experts", g.experts) || !args.get("nonzero", g.nonzero) ||
+        !args.get("seed", g.seed) || !args.get("discount", g.discount) ||
+        !args.get("horizon", g.horizon))
+        return usage_error(args.error);
+    if (args.has("nonzero") && g.nonzero < 0)
+        return usage_error("--nonzero must not be negative");
+    return make_gridworld(g, p, err) ? kGoOn : usage_error(err);
+}
 
-    p.command = "memtirl-problem";
-    for (int i = 1; i < argc; ++i)
-        p.command += std::string(" ") + argv[i];
+int build_highway(Args &args, Problem &p)
+{
+    HighwayParams h;
+    std::string err;
+    uint64_t seed = 0;
+    if (!args.get("lanes", h.lanes) || !args.get("cells", h.cells) ||
+        !args.get("car-size", h.car_size) || !args.get("appear", h.appear) ||
+        !args.get("lane-success", h.lane_success) ||
+        !args.get("speed-success", h.speed_success) || !args.get("drivers", h.drivers) ||
+        !args.get("seed", seed) || !args.get("discount", h.discount) ||
+        !args.get("horizon", h.horizon))
+        return usage_error(args.error);
+    return make_highway(h, p, err) ? kGoOn : usage_error(err);
+}
+
+int build_objectworld(Args &args, Problem &p)
+{
+    ObjectworldParams o;
+    std::string err;
+    if (!args.get("size", o.size) || !args.get("inner-colours", o.inner_colours) ||
+        !args.get("outer-colours", o.outer_colours) || !args.get("placement", o.placement) ||
+        !args.get("determinism", o.determinism) || !args.get("experts", o.experts) ||
+        !args.get("reward-model", o.reward_model) || !args.get("nonzero", o.nonzero) ||
+        !args.get("seed", o.seed) || !args.get("discount", o.discount) ||
+        !args.get("horizon", o.horizon))
+        return usage_error(args.error);
+    if (args.has("nonzero") && o.nonzero < 0)
+        return usage_error("--nonzero must not be negative");
+    if (args.has("nonzero") && o.reward_model != "random")
+        return usage_error("--nonzero applies to --reward-model random only");
+    o.continuous = args.has("continuous");
+    return make_objectworld(o, p, err) ? kGoOn : usage_error(err);
+}
+
+int build_garnet(Args &args, Problem &p)
+{
+    GarnetParams g;
+    std::string err;
+    std::string support = "state-action";
+    if (!args.get("states", g.states) || !args.get("actions", g.actions) ||
+        !args.get("branching", g.branching) || !args.get("features", g.features) ||
+        !args.get("feature-type", g.feature_type) || !args.get("feature-support", support) ||
+        !args.get("start", g.start) || !args.get("experts", g.experts) ||
+        !args.get("nonzero", g.nonzero) || !args.get("seed", g.seed) ||
+        !args.get("discount", g.discount) || !args.get("horizon", g.horizon))
+        return usage_error(args.error);
+    if (args.has("nonzero") && g.nonzero < 0)
+        return usage_error("--nonzero must not be negative");
+    if (support == "state")
+        g.support = FeatureSupport::kState;
+    else if (support != "state-action")
+        return usage_error("--feature-support must be state or state-action");
+    return make_garnet(g, p, err) ? kGoOn : usage_error(err);
+}
+
+/** Checks @p p and writes both files (neither if the behaviours cannot be written). */
+int write_problem(const Problem &p, const std::string &kind, const std::string &mdp_out,
+                  const std::string &beh_out)
+{
+    std::string err;
     std::string bad = check_problem(p);
     if (!bad.empty()) {
         std::fprintf(stderr, "memtirl-problem: internal error: %s problem inconsistent: %s\n",
@@ -364,6 +375,47 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "memtirl-problem: %s (removed %s)\n", err.c_str(), mdp_out.c_str());
         return kExitCantCreat;
     }
+    return kGoOn;
+}
+
+}  // namespace
+
+int main(int argc, char **argv)
+{
+    if (argc < 2)
+        return usage(stderr), kExitUsage;
+    std::string kind = argv[1];
+    if (kind == "-h" || kind == "--help")
+        return usage(stdout), kExitOk;
+    auto kit = kKinds.find(kind);
+    if (kit == kKinds.end())
+        return usage_error("unknown problem kind '" + kind +
+                           "' (gridworld, highway, objectworld, garnet)");
+    Args args;
+    int rc = parse_args(argc, argv, kind, kit->second, args);
+    if (rc != kGoOn)
+        return rc;
+    std::string mdp_out, beh_out;
+    if ((rc = output_paths(args, mdp_out, beh_out)) != kGoOn)
+        return rc;
+
+    Problem p;
+    if (kind == "gridworld")
+        rc = build_gridworld(args, p);
+    else if (kind == "highway")
+        rc = build_highway(args, p);
+    else if (kind == "objectworld")
+        rc = build_objectworld(args, p);
+    else
+        rc = build_garnet(args, p);
+    if (rc != kGoOn)
+        return rc;
+
+    p.command = "memtirl-problem";
+    for (int i = 1; i < argc; ++i)
+        p.command += std::string(" ") + argv[i];
+    if ((rc = write_problem(p, kind, mdp_out, beh_out)) != kGoOn)
+        return rc;
     // The domain reader refuses files above 512 MiB (MDP_FILE_MAX_BYTES);
     // say so now rather than when a learner fails to load the file.
     struct stat st;

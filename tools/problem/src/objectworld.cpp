@@ -40,7 +40,10 @@ std::vector<ObjectworldObject> objectworld_layout(const ObjectworldParams &o)
     return objs;
 }
 
-bool make_objectworld(const ObjectworldParams &o, Problem &p, std::string &err)
+namespace {
+
+/** Checks @p o; @p k gets the number of non-zero weights of --reward-model random. */
+bool check_objectworld(const ObjectworldParams &o, int &k, std::string &err)
 {
     const int N = o.size;
     if (N < 2 || N > 300)
@@ -71,15 +74,17 @@ bool make_objectworld(const ObjectworldParams &o, Problem &p, std::string &err)
     } else if (o.reward_model != "random") {
         return err = "--reward-model must be colours or random", false;
     }
-    const int k = o.nonzero < 0 ? static_cast<int>(std::ceil(0.3 * F)) : o.nonzero;
+    k = o.nonzero < 0 ? static_cast<int>(std::ceil(0.3 * F)) : o.nonzero;
     if (k < 0 || k > F)
         return err = "--nonzero must be in 0.." + std::to_string(F) + " (the feature count)", false;
-    std::vector<ObjectworldObject> objs = o.layout.empty() ? objectworld_layout(o) : o.layout;
-    for (const ObjectworldObject &ob : objs)
-        if (ob.x < 0 || ob.x >= N || ob.y < 0 || ob.y >= N || ob.inner < 0 ||
-            ob.inner >= o.inner_colours || ob.outer < 0 || ob.outer >= o.outer_colours)
-            return err = "layout: object outside the grid or with an unknown colour", false;
+    return true;
+}
 
+/** Sizes, action and feature names, uniform start; phi zeroed. */
+void objectworld_header(const ObjectworldParams &o, Problem &p)
+{
+    const int N = o.size, C = o.inner_colours + o.outer_colours;
+    const int F = o.continuous ? C : (N - 1) * C;
     p = Problem();
     p.kind = "objectworld";
     p.num_states = N * N;
@@ -103,43 +108,53 @@ bool make_objectworld(const ObjectworldParams &o, Problem &p, std::string &err)
     p.start.assign(p.num_states, 1.0 / p.num_states);
     p.support = FeatureSupport::kState;
     p.phi.assign(static_cast<size_t>(p.num_states) * F, 0.0);
-    std::vector<double> dist(C);
+}
+
+/** Cell (x, y)'s features: per colour the distance to its nearest object, raw or thresholded. */
+void objectworld_features(const ObjectworldParams &o, const std::vector<ObjectworldObject> &objs, int x, int y,
+                          std::vector<double> &dist, double *f)
+{
+    const int N = o.size, C = o.inner_colours + o.outer_colours;
+    // Levine's distance when no object has the colour: sqrt(2) N.
+    std::fill(dist.begin(), dist.end(), std::sqrt(2.0 * N * N));
+    for (const ObjectworldObject &ob : objs) {
+        // sqrt of an exact integer is correctly rounded everywhere (hypot is not).
+        double d = std::sqrt(static_cast<double>((ob.x - x) * (ob.x - x) + (ob.y - y) * (ob.y - y)));
+        dist[ob.inner] = std::min(dist[ob.inner], d);
+        dist[o.inner_colours + ob.outer] = std::min(dist[o.inner_colours + ob.outer], d);
+    }
+    for (int c = 0; c < C; ++c) {
+        if (o.continuous)
+            f[c] = dist[c];
+        else
+            for (int d = 1; d < N; ++d)
+                f[(d - 1) * C + c] = dist[c] < d ? 1.0 : 0.0;
+    }
+}
+
+/** The five rows of cell (x, y): the chosen move with `determinism`, each other one with the rest / 4. */
+void objectworld_rows(const ObjectworldParams &o, int x, int y, Problem &p)
+{
+    const int N = o.size, s = y * N + x;
     // Up = y + 1, Right = x + 1, Down = y - 1, Left = x - 1 (their successor order).
     const int dx[5] = {0, 0, 1, 0, -1}, dy[5] = {0, 1, 0, -1, 0};
-    for (int y = 0; y < N; ++y) {
-        for (int x = 0; x < N; ++x) {
-            int s = y * N + x;
-            p.state_names.push_back("x=" + std::to_string(x) + " y=" + std::to_string(y));
-            // Levine's distance when no object has the colour: sqrt(2) N.
-            std::fill(dist.begin(), dist.end(), std::sqrt(2.0 * N * N));
-            for (const ObjectworldObject &ob : objs) {
-                // sqrt of an exact integer is correctly rounded everywhere (hypot is not).
-                double d = std::sqrt(static_cast<double>((ob.x - x) * (ob.x - x) + (ob.y - y) * (ob.y - y)));
-                dist[ob.inner] = std::min(dist[ob.inner], d);
-                dist[o.inner_colours + ob.outer] = std::min(dist[o.inner_colours + ob.outer], d);
-            }
-            double *f = &p.phi[static_cast<size_t>(s) * F];
-            for (int c = 0; c < C; ++c) {
-                if (o.continuous)
-                    f[c] = dist[c];
-                else
-                    for (int d = 1; d < N; ++d)
-                        f[(d - 1) * C + c] = dist[c] < d ? 1.0 : 0.0;
-            }
-            int dest[5];
-            for (int m = 0; m < 5; ++m) {
-                int nx = x + dx[m], ny = y + dy[m];
-                dest[m] = (nx < 0 || nx >= N || ny < 0 || ny >= N) ? s : ny * N + nx;
-            }
-            for (int a = 0; a < 5; ++a) {
-                std::vector<std::pair<int, double>> out;
-                for (int m = 0; m < 5; ++m)
-                    out.emplace_back(dest[m], m == a ? o.determinism : (1.0 - o.determinism) / 4.0);
-                p.add_row(s, a, out);
-            }
-        }
+    int dest[5];
+    for (int m = 0; m < 5; ++m) {
+        int nx = x + dx[m], ny = y + dy[m];
+        dest[m] = (nx < 0 || nx >= N || ny < 0 || ny >= N) ? s : ny * N + nx;
     }
+    for (int a = 0; a < 5; ++a) {
+        std::vector<std::pair<int, double>> out;
+        for (int m = 0; m < 5; ++m)
+            out.emplace_back(dest[m], m == a ? o.determinism : (1.0 - o.determinism) / 4.0);
+        p.add_row(s, a, out);
+    }
+}
 
+/** The experts: @p k random non-zero weights each, or one colour seeker per inner colour. */
+void objectworld_experts(const ObjectworldParams &o, int k, Problem &p)
+{
+    const int N = o.size, C = o.inner_colours + o.outer_colours, F = p.num_features;
     if (o.reward_model == "random") {
         auto ws = sparse_uniform_weights(o.experts, F, k, derive_seed(o.seed, 1));
         for (int e = 0; e < o.experts; ++e)
@@ -147,7 +162,7 @@ bool make_objectworld(const ObjectworldParams &o, Problem &p, std::string &err)
                                     std::to_string(k) + " of " + std::to_string(F) +
                                         " weights non-zero, uniform in [-1, 1]",
                                     ws[e]});
-        return true;
+        return;
     }
     // "colours": expert b seeks inner colour b and keeps away from the next
     // inner colour, a linear stand-in for Levine's (non-linear) reward tree.
@@ -168,6 +183,33 @@ bool make_objectworld(const ObjectworldParams &o, Problem &p, std::string &err)
             desc += ", away from inner colour " + std::to_string(avoid);
         p.behaviours.push_back({"seek-inner" + std::to_string(b), desc, w});
     }
+}
+
+}  // namespace
+
+bool make_objectworld(const ObjectworldParams &o, Problem &p, std::string &err)
+{
+    const int N = o.size;
+    int k = 0;
+    if (!check_objectworld(o, k, err))
+        return false;
+    std::vector<ObjectworldObject> objs = o.layout.empty() ? objectworld_layout(o) : o.layout;
+    for (const ObjectworldObject &ob : objs)
+        if (ob.x < 0 || ob.x >= N || ob.y < 0 || ob.y >= N || ob.inner < 0 ||
+            ob.inner >= o.inner_colours || ob.outer < 0 || ob.outer >= o.outer_colours)
+            return err = "layout: object outside the grid or with an unknown colour", false;
+
+    objectworld_header(o, p);
+    std::vector<double> dist(o.inner_colours + o.outer_colours);
+    for (int y = 0; y < N; ++y) {
+        for (int x = 0; x < N; ++x) {
+            int s = y * N + x;
+            p.state_names.push_back("x=" + std::to_string(x) + " y=" + std::to_string(y));
+            objectworld_features(o, objs, x, y, dist, &p.phi[static_cast<size_t>(s) * p.num_features]);
+            objectworld_rows(o, x, y, p);
+        }
+    }
+    objectworld_experts(o, k, p);
     return true;
 }
 
