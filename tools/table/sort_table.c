@@ -198,13 +198,17 @@ static void usage(FILE *f)
             MT_EXIT_SEE_README "\n");
 }
 
-int main(int argc, char **argv)
+/* What the command line says besides the table state. */
+typedef struct table_options {
+    const char *url, *csv_path, *key_file;
+    int no_auth, multi_host;
+    double timeout;
+} table_options_t;
+
+/* Reads the options into *o and *st: -1 to go on, otherwise the exit code
+ * (the message is printed). */
+static int parse_options(int argc, char **argv, table_options_t *o, table_state_t *st)
 {
-    const char *url = NULL, *csv_path = NULL, *key_file = NULL;
-    int no_auth = 0, multi_host = 0;
-    table_state_t st;
-    memset(&st, 0, sizeof st);
-    double timeout = 0;
     static const struct option opts[] = {
         {"csv", required_argument, 0, 'o'},   {"label", required_argument, 0, 'l'},
         {"seed", required_argument, 0, 's'},  {"count", required_argument, 0, 'c'},
@@ -217,26 +221,26 @@ int main(int argc, char **argv)
     int c, rc;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
-        case 'o': csv_path = optarg; break;
-        case 'l': st.label = optarg; break;
+        case 'o': o->csv_path = optarg; break;
+        case 'l': st->label = optarg; break;
         case 's':
-            if (mt_opt_int64(PROG, "--seed", optarg, INT64_MIN, INT64_MAX, &st.seed) != 0)
+            if (mt_opt_int64(PROG, "--seed", optarg, INT64_MIN, INT64_MAX, &st->seed) != 0)
                 return MT_EXIT_USAGE;
             break;
         case 'c':
-            if (mt_opt_int(PROG, "--count", optarg, 0, 1000000000, &st.wanted) != 0)
+            if (mt_opt_int(PROG, "--count", optarg, 0, 1000000000, &st->wanted) != 0)
                 return MT_EXIT_USAGE;
             break;
         case 't':
-            if (mt_opt_double(PROG, "--timeout", optarg, 0, 1e7, 0, &timeout) != 0)
+            if (mt_opt_double(PROG, "--timeout", optarg, 0, 1e7, 0, &o->timeout) != 0)
                 return MT_EXIT_USAGE;
             break;
-        case 'u': url = optarg; break;
-        case 'k': key_file = optarg; break;
-        case 'n': no_auth = 1; break;
-        case 'M': multi_host = 1; break;
+        case 'u': o->url = optarg; break;
+        case 'k': o->key_file = optarg; break;
+        case 'n': o->no_auth = 1; break;
+        case 'M': o->multi_host = 1; break;
         case 'm':
-            if ((rc = behaviours_in_model(optarg, &st.wanted)) != 0)
+            if ((rc = behaviours_in_model(optarg, &st->wanted)) != 0)
                 return rc;
             break;
         case 'x':
@@ -244,7 +248,7 @@ int main(int argc, char **argv)
                 fprintf(stderr, PROG ": --match-experts needs two model files\n");
                 return MT_EXIT_USAGE;
             }
-            if ((rc = match_experts(&st, argv[optind], optarg)) != 0)
+            if ((rc = match_experts(st, argv[optind], optarg)) != 0)
                 return rc;
             ++optind;
             break;
@@ -252,64 +256,79 @@ int main(int argc, char **argv)
         default: usage(stderr); return MT_EXIT_USAGE;
         }
     }
-    if (!csv_path || !st.label || strchr(st.label, ',') || optind != argc) {
+    if (!o->csv_path || !st->label || strchr(st->label, ',') || optind != argc) {
         fprintf(stderr, "memtirl-sort-table: --csv and --label (without commas) are required\n");
         usage(stderr);
         return MT_EXIT_USAGE;
     }
-    st.csv = fopen(csv_path, "a");
-    if (!st.csv) {
-        fprintf(stderr, "memtirl-sort-table: cannot open %s: %s\n", csv_path, strerror(errno));
+    return -1;
+}
+
+/* Opens the CSV (appending; a header on a new file), the bus auth, LCM with
+ * the SORT_OUTCOME subscription, and the signal handlers: -1 when all are
+ * set up, otherwise the exit code, with nothing left open. */
+static int open_all(const table_options_t *o, table_state_t *st, memtirl_bus_auth_t **auth_out,
+                    lcm_t **lcm_out)
+{
+    st->csv = fopen(o->csv_path, "a");
+    if (!st->csv) {
+        fprintf(stderr, "memtirl-sort-table: cannot open %s: %s\n", o->csv_path, strerror(errno));
         return MT_EXIT_CANTCREAT;
     }
-    if (ftell(st.csv) == 0)
-        fprintf(st.csv, "label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
-                        "failed_actions,pick_place_cycles,matched_expert,model_id\n");
+    if (ftell(st->csv) == 0)
+        fprintf(st->csv, "label,behaviour_name,seed,behaviour,batches,tp,fp,fn,tn,onions_seen,"
+                         "failed_actions,pick_place_cycles,matched_expert,model_id\n");
     char berr[512];
-    if (memtirl_bus_url_check(url, multi_host, berr, sizeof berr) != 0) {
+    if (memtirl_bus_url_check(o->url, o->multi_host, berr, sizeof berr) != 0) {
         fprintf(stderr, "memtirl-sort-table: %s\n", berr);
-        fclose(st.csv);
+        fclose(st->csv);
         return MT_EXIT_USAGE;
     }
-    memtirl_bus_auth_t *auth = memtirl_bus_auth_from_options(key_file, no_auth, berr, sizeof berr);
+    memtirl_bus_auth_t *auth = memtirl_bus_auth_from_options(o->key_file, o->no_auth, berr, sizeof berr);
     if (!auth) {
         fprintf(stderr, "memtirl-sort-table: %s\n", berr);
-        fclose(st.csv);
+        fclose(st->csv);
         return MT_EXIT_CONFIG;
     }
     memtirl_bus_auth_set_name(auth, "memtirl-sort-table");
-    lcm_t *lcm = lcm_create(url);
+    lcm_t *lcm = lcm_create(o->url);
+    int rc = -1;
+    memtirl_bus_local_t local;
     if (!lcm || lcm_get_fileno(lcm) < 0) {
         fprintf(stderr, "memtirl-sort-table: cannot create LCM for '%s' (bad URL, or its UDP port "
-                        "cannot be bound)\n", url ? url : "(default)");
+                        "cannot be bound)\n", o->url ? o->url : "(default)");
+        rc = MT_EXIT_UNAVAILABLE;
+    } else {
+        memtirl_bus_subscribe(auth, lcm, "SORT_OUTCOME", on_outcome, st);
+        if (!o->multi_host && memtirl_bus_local_only(o->url, &local, berr, sizeof berr) != 0) {
+            fprintf(stderr, "memtirl-sort-table: %s\n", berr);
+            rc = MT_EXIT_UNAVAILABLE;
+        } else if (mt_signals_install() != 0) {
+            fprintf(stderr, "memtirl-sort-table: cannot install signal handlers: %s\n", strerror(errno));
+            rc = MT_EXIT_OSERR;
+        }
+    }
+    if (rc != -1) {
         if (lcm)
             lcm_destroy(lcm);
-        fclose(st.csv);
+        fclose(st->csv);
         memtirl_bus_auth_destroy(auth);
-        return MT_EXIT_UNAVAILABLE;
+        return rc;
     }
-    memtirl_bus_subscribe(auth, lcm, "SORT_OUTCOME", on_outcome, &st);
-    memtirl_bus_local_t local;
-    if (!multi_host && memtirl_bus_local_only(url, &local, berr, sizeof berr) != 0) {
-        fprintf(stderr, "memtirl-sort-table: %s\n", berr);
-        lcm_destroy(lcm);
-        fclose(st.csv);
-        memtirl_bus_auth_destroy(auth);
-        return MT_EXIT_UNAVAILABLE;
-    }
-    if (mt_signals_install() != 0) {
-        fprintf(stderr, "memtirl-sort-table: cannot install signal handlers: %s\n", strerror(errno));
-        lcm_destroy(lcm);
-        fclose(st.csv);
-        memtirl_bus_auth_destroy(auth);
-        return MT_EXIT_OSERR;
-    }
+    *auth_out = auth;
+    *lcm_out = lcm;
+    return -1;
+}
+
+/* Records outcomes until --count arrived, --timeout passed or a signal came. */
+static int receive(table_state_t *st, lcm_t *lcm, double timeout)
+{
     double deadline = timeout > 0 ? mt_monotonic_s() + timeout : 0;
-    rc = MT_EXIT_OK;
-    while (!mt_signals_received() && (st.wanted == 0 || st.received < st.wanted)) {
+    int rc = MT_EXIT_OK;
+    while (!mt_signals_received() && (st->wanted == 0 || st->received < st->wanted)) {
         if (deadline > 0 && mt_monotonic_s() >= deadline) {
-            fprintf(stderr, "memtirl-sort-table: %d of %d outcomes within %.1f s\n", st.received,
-                    st.wanted, timeout);
+            fprintf(stderr, "memtirl-sort-table: %d of %d outcomes within %.1f s\n", st->received,
+                    st->wanted, timeout);
             rc = MT_EXIT_TEMPFAIL;
             break;
         }
@@ -321,8 +340,25 @@ int main(int argc, char **argv)
             break;
         }
     }
-    if (rc == MT_EXIT_OK && mt_signals_received() && st.wanted > 0 && st.received < st.wanted)
+    if (rc == MT_EXIT_OK && mt_signals_received() && st->wanted > 0 && st->received < st->wanted)
         rc = mt_signals_exit_code();
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    table_options_t o;
+    memset(&o, 0, sizeof o);
+    table_state_t st;
+    memset(&st, 0, sizeof st);
+    int rc = parse_options(argc, argv, &o, &st);
+    if (rc != -1)
+        return rc;
+    memtirl_bus_auth_t *auth = NULL;
+    lcm_t *lcm = NULL;
+    if ((rc = open_all(&o, &st, &auth, &lcm)) != -1)
+        return rc;
+    rc = receive(&st, lcm, o.timeout);
     lcm_destroy(lcm);
     memtirl_bus_auth_destroy(auth);
     if (fclose(st.csv) != 0 && rc == MT_EXIT_OK)
