@@ -239,6 +239,154 @@ static void destroy_auth(void)
         memtirl_bus_auth_destroy(g_probe->auth);
 }
 
+/* wait the first message on CHANNEL within TIMEOUT */
+static int probe_wait(probe_t *p, char **argv)
+{
+    lcm_subscription_t *sub = memtirl_bus_subscribe(p->auth, p->lcm, argv[2], on_any, p);
+    double end = now_s() + atof(argv[3]);
+    while (!p->got_any && now_s() < end)
+        pump(p, 0.05);
+    lcm_unsubscribe(p->lcm, sub);
+    lcm_destroy(p->lcm);
+    return p->got_any ? 0 : 1;
+}
+
+/* demos N labelled, admissible demonstrations within TIMEOUT */
+static int probe_demos(probe_t *p, char **argv)
+{
+    int want = atoi(argv[2]);
+    lcm_subscription_t *s1 =
+        memtirl_bus_subscribe(p->auth, p->lcm, "DEMONSTRATION", checked_on_demo, p);
+    lcm_subscription_t *s2 =
+        memtirl_bus_subscribe(p->auth, p->lcm, "DEMONSTRATION_LABEL", checked_on_label, p);
+    double end = now_s() + atof(argv[3]);
+    while ((p->ndemos < want || p->nlabel_matched < p->ndemos) && now_s() < end)
+        pump(p, 0.1);
+    printf("demos %d valid %d labelled %d steps %d behaviours", p->ndemos, p->nvalid,
+           p->nlabel_matched, p->steps_total);
+    for (int k = 0; k < 16; ++k)
+        if (p->behaviour_count[k])
+            printf(" %d:%d", k, p->behaviour_count[k]);
+    printf("\n");
+    lcm_unsubscribe(p->lcm, s1);
+    lcm_unsubscribe(p->lcm, s2);
+    lcm_destroy(p->lcm);
+    return p->ndemos >= want && p->nvalid == p->ndemos && p->nlabel_matched == p->ndemos ? 0 : 1;
+}
+
+/* bad-models malformed models refused, counted by reason; the valid one taken */
+static int probe_bad_models(probe_t *p, char **argv)
+{
+    (void)argv;
+    lcm_subscription_t *sub =
+        memtirl_bus_subscribe(p->auth, p->lcm, "EXECUTOR_STATUS", checked_on_status, p);
+    for (int kind = 0; kind <= 6; ++kind) {
+        publish_model(p, kind);
+        pump(p, 1.2);
+    }
+    p->have_status = 0;
+    double end = now_s() + 5;
+    while ((!p->have_status || p->status.model_id != 777) && now_s() < end)
+        pump(p, 0.1);
+    lcm_unsubscribe(p->lcm, sub);
+    lcm_destroy(p->lcm);
+    if (!p->have_status) {
+        printf("no EXECUTOR_STATUS\n");
+        return 1;
+    }
+    const int64_t *w = p->status.wire_rejected;
+    printf("model_id %" PRId64 " models_rejected %" PRId64 " wire: short %" PRId64
+           " size_field %" PRId64 " string %" PRId64 "\n",
+           p->status.model_id, p->status.models_rejected, w[MEMTIRL_WIRE_SHORT - 1],
+           w[MEMTIRL_WIRE_SIZE_FIELD - 1], w[MEMTIRL_WIRE_STRING - 1]);
+    /* too many behaviours, truncated, garbage behind a real fingerprint: counted by reason */
+    return p->status.model_id == 777 && p->status.models_rejected >= 6 &&
+                   w[MEMTIRL_WIRE_SHORT - 1] >= 1 && w[MEMTIRL_WIRE_SIZE_FIELD - 1] >= 1 &&
+                   w[MEMTIRL_WIRE_SHORT - 1] + w[MEMTIRL_WIRE_SIZE_FIELD - 1] +
+                           w[MEMTIRL_WIRE_STRING - 1] + w[MEMTIRL_WIRE_FINGERPRINT - 1] +
+                           w[MEMTIRL_WIRE_TRAILING - 1] + w[MEMTIRL_WIRE_OVERSIZE - 1] >= 3
+               ? 0
+               : 1;
+}
+
+/* outcomes N SORT_OUTCOMEs within TIMEOUT */
+static int probe_outcomes(probe_t *p, char **argv)
+{
+    lcm_subscription_t *sub =
+        memtirl_bus_subscribe(p->auth, p->lcm, "SORT_OUTCOME", checked_on_outcome, p);
+    double end = now_s() + atof(argv[3]);
+    while (g_outcomes < atoi(argv[2]) && now_s() < end)
+        pump(p, 0.1);
+    lcm_unsubscribe(p->lcm, sub);
+    lcm_destroy(p->lcm);
+    return g_outcomes >= atoi(argv[2]) ? 0 : 1;
+}
+
+/* spoil-model IN copied to OUT with inadmissible actions in behaviour 0 */
+static int probe_spoil_model(probe_t *p, char **argv)
+{
+    lcm_destroy(p->lcm);
+    static unsigned char buf[1 << 20];
+    FILE *f = fopen(argv[2], "rb");
+    if (!f)
+        return 2;
+    size_t n = fread(buf, 1, sizeof buf, f);
+    fclose(f);
+    memtirl_learned_model_t m;
+    memtirl_wire_error_t err;
+    if (memtirl_wire_check_learned_model_t(buf, n, &err) != MEMTIRL_WIRE_OK || err.empty_byte_array ||
+        memtirl_learned_model_t_decode(buf, 0, (int)n, &m) < 0 || m.num_behaviours < 1)
+        return 2;
+    int spoiled = 0;
+    for (int s = 0; s < m.behaviours[0].num_states && s < OM_NUM_STATES; ++s)
+        for (int a = 0; a < OM_NUM_ACTIONS; ++a)
+            if (!om_action_admissible(s, a)) {
+                m.behaviours[0].policy[s] = (int8_t)a;
+                spoiled++;
+                break;
+            }
+    int size = memtirl_learned_model_t_encoded_size(&m);
+    unsigned char *out = malloc((size_t)size);
+    memtirl_learned_model_t_encode(out, 0, size, &m);
+    memtirl_learned_model_t_decode_cleanup(&m);
+    f = fopen(argv[3], "wb");
+    int ok = f && fwrite(out, 1, (size_t)size, f) == (size_t)size;
+    if (f)
+        fclose(f);
+    free(out);
+    printf("spoiled %d states\n", spoiled);
+    return ok ? 0 : 2;
+}
+
+/* status one field of the next EXECUTOR_STATUS */
+static int probe_status(probe_t *p, char **argv)
+{
+    lcm_subscription_t *sub =
+        memtirl_bus_subscribe(p->auth, p->lcm, "EXECUTOR_STATUS", checked_on_status, p);
+    double end = now_s() + atof(argv[3]);
+    while (!p->have_status && now_s() < end)
+        pump(p, 0.1);
+    lcm_unsubscribe(p->lcm, sub);
+    lcm_destroy(p->lcm);
+    if (!p->have_status)
+        return 1;
+    const memtirl_executor_status_t *s = &p->status;
+    const char *f = argv[2];
+    int64_t v = !strcmp(f, "sim_restarts")               ? s->sim_restarts
+                : !strcmp(f, "demonstrations_published") ? s->demonstrations_published
+                : !strcmp(f, "models_rejected")          ? s->models_rejected
+                : !strcmp(f, "unmodelled_transitions")   ? s->unmodelled_transitions
+                : !strcmp(f, "commands_sent")            ? s->commands_sent
+                : !strcmp(f, "model_id")                 ? s->model_id
+                : !strcmp(f, "auth_accepted")            ? s->auth_accepted
+                : !strcmp(f, "auth_unsigned")            ? s->auth_unsigned
+                : !strcmp(f, "auth_bad_mac")             ? s->auth_bad_mac
+                : !strcmp(f, "auth_replayed")            ? s->auth_replayed
+                                                         : -1;
+    printf("%" PRId64 "\n", v);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -258,135 +406,18 @@ int main(int argc, char **argv)
     if (!p.lcm)
         return 2;
     const char *cmd = argv[1];
-    if (!strcmp(cmd, "wait") && argc == 4) {
-        lcm_subscription_t *sub = memtirl_bus_subscribe(p.auth, p.lcm, argv[2], on_any, &p);
-        double end = now_s() + atof(argv[3]);
-        while (!p.got_any && now_s() < end)
-            pump(&p, 0.05);
-        lcm_unsubscribe(p.lcm, sub);
-        lcm_destroy(p.lcm);
-        return p.got_any ? 0 : 1;
-    }
-    if (!strcmp(cmd, "demos") && argc == 4) {
-        int want = atoi(argv[2]);
-        lcm_subscription_t *s1 =
-            memtirl_bus_subscribe(p.auth, p.lcm, "DEMONSTRATION", checked_on_demo, &p);
-        lcm_subscription_t *s2 =
-            memtirl_bus_subscribe(p.auth, p.lcm, "DEMONSTRATION_LABEL", checked_on_label, &p);
-        double end = now_s() + atof(argv[3]);
-        while ((p.ndemos < want || p.nlabel_matched < p.ndemos) && now_s() < end)
-            pump(&p, 0.1);
-        printf("demos %d valid %d labelled %d steps %d behaviours", p.ndemos, p.nvalid,
-               p.nlabel_matched, p.steps_total);
-        for (int k = 0; k < 16; ++k)
-            if (p.behaviour_count[k])
-                printf(" %d:%d", k, p.behaviour_count[k]);
-        printf("\n");
-        lcm_unsubscribe(p.lcm, s1);
-        lcm_unsubscribe(p.lcm, s2);
-        lcm_destroy(p.lcm);
-        return p.ndemos >= want && p.nvalid == p.ndemos && p.nlabel_matched == p.ndemos ? 0 : 1;
-    }
-    if (!strcmp(cmd, "bad-models") && argc == 2) {
-        lcm_subscription_t *sub =
-            memtirl_bus_subscribe(p.auth, p.lcm, "EXECUTOR_STATUS", checked_on_status, &p);
-        for (int kind = 0; kind <= 6; ++kind) {
-            publish_model(&p, kind);
-            pump(&p, 1.2);
-        }
-        p.have_status = 0;
-        double end = now_s() + 5;
-        while ((!p.have_status || p.status.model_id != 777) && now_s() < end)
-            pump(&p, 0.1);
-        lcm_unsubscribe(p.lcm, sub);
-        lcm_destroy(p.lcm);
-        if (!p.have_status) {
-            printf("no EXECUTOR_STATUS\n");
-            return 1;
-        }
-        const int64_t *w = p.status.wire_rejected;
-        printf("model_id %" PRId64 " models_rejected %" PRId64 " wire: short %" PRId64
-               " size_field %" PRId64 " string %" PRId64 "\n",
-               p.status.model_id, p.status.models_rejected, w[MEMTIRL_WIRE_SHORT - 1],
-               w[MEMTIRL_WIRE_SIZE_FIELD - 1], w[MEMTIRL_WIRE_STRING - 1]);
-        /* too many behaviours, truncated, garbage behind a real fingerprint: counted by reason */
-        return p.status.model_id == 777 && p.status.models_rejected >= 6 &&
-                       w[MEMTIRL_WIRE_SHORT - 1] >= 1 && w[MEMTIRL_WIRE_SIZE_FIELD - 1] >= 1 &&
-                       w[MEMTIRL_WIRE_SHORT - 1] + w[MEMTIRL_WIRE_SIZE_FIELD - 1] +
-                               w[MEMTIRL_WIRE_STRING - 1] + w[MEMTIRL_WIRE_FINGERPRINT - 1] +
-                               w[MEMTIRL_WIRE_TRAILING - 1] + w[MEMTIRL_WIRE_OVERSIZE - 1] >= 3
-                   ? 0
-                   : 1;
-    }
-    if (!strcmp(cmd, "outcomes") && argc == 4) {
-        lcm_subscription_t *sub =
-            memtirl_bus_subscribe(p.auth, p.lcm, "SORT_OUTCOME", checked_on_outcome, &p);
-        double end = now_s() + atof(argv[3]);
-        while (g_outcomes < atoi(argv[2]) && now_s() < end)
-            pump(&p, 0.1);
-        lcm_unsubscribe(p.lcm, sub);
-        lcm_destroy(p.lcm);
-        return g_outcomes >= atoi(argv[2]) ? 0 : 1;
-    }
-    if (!strcmp(cmd, "spoil-model") && argc == 4) {
-        lcm_destroy(p.lcm);
-        static unsigned char buf[1 << 20];
-        FILE *f = fopen(argv[2], "rb");
-        if (!f)
-            return 2;
-        size_t n = fread(buf, 1, sizeof buf, f);
-        fclose(f);
-        memtirl_learned_model_t m;
-        memtirl_wire_error_t err;
-        if (memtirl_wire_check_learned_model_t(buf, n, &err) != MEMTIRL_WIRE_OK || err.empty_byte_array ||
-            memtirl_learned_model_t_decode(buf, 0, (int)n, &m) < 0 || m.num_behaviours < 1)
-            return 2;
-        int spoiled = 0;
-        for (int s = 0; s < m.behaviours[0].num_states && s < OM_NUM_STATES; ++s)
-            for (int a = 0; a < OM_NUM_ACTIONS; ++a)
-                if (!om_action_admissible(s, a)) {
-                    m.behaviours[0].policy[s] = (int8_t)a;
-                    spoiled++;
-                    break;
-                }
-        int size = memtirl_learned_model_t_encoded_size(&m);
-        unsigned char *out = malloc((size_t)size);
-        memtirl_learned_model_t_encode(out, 0, size, &m);
-        memtirl_learned_model_t_decode_cleanup(&m);
-        f = fopen(argv[3], "wb");
-        int ok = f && fwrite(out, 1, (size_t)size, f) == (size_t)size;
-        if (f)
-            fclose(f);
-        free(out);
-        printf("spoiled %d states\n", spoiled);
-        return ok ? 0 : 2;
-    }
-    if (!strcmp(cmd, "status") && argc == 4) {
-        lcm_subscription_t *sub =
-            memtirl_bus_subscribe(p.auth, p.lcm, "EXECUTOR_STATUS", checked_on_status, &p);
-        double end = now_s() + atof(argv[3]);
-        while (!p.have_status && now_s() < end)
-            pump(&p, 0.1);
-        lcm_unsubscribe(p.lcm, sub);
-        lcm_destroy(p.lcm);
-        if (!p.have_status)
-            return 1;
-        const memtirl_executor_status_t *s = &p.status;
-        const char *f = argv[2];
-        int64_t v = !strcmp(f, "sim_restarts")               ? s->sim_restarts
-                    : !strcmp(f, "demonstrations_published") ? s->demonstrations_published
-                    : !strcmp(f, "models_rejected")          ? s->models_rejected
-                    : !strcmp(f, "unmodelled_transitions")   ? s->unmodelled_transitions
-                    : !strcmp(f, "commands_sent")            ? s->commands_sent
-                    : !strcmp(f, "model_id")                 ? s->model_id
-                    : !strcmp(f, "auth_accepted")            ? s->auth_accepted
-                    : !strcmp(f, "auth_unsigned")            ? s->auth_unsigned
-                    : !strcmp(f, "auth_bad_mac")             ? s->auth_bad_mac
-                    : !strcmp(f, "auth_replayed")            ? s->auth_replayed
-                                                             : -1;
-        printf("%" PRId64 "\n", v);
-        return 0;
-    }
+    if (!strcmp(cmd, "wait") && argc == 4)
+        return probe_wait(&p, argv);
+    if (!strcmp(cmd, "demos") && argc == 4)
+        return probe_demos(&p, argv);
+    if (!strcmp(cmd, "bad-models") && argc == 2)
+        return probe_bad_models(&p, argv);
+    if (!strcmp(cmd, "outcomes") && argc == 4)
+        return probe_outcomes(&p, argv);
+    if (!strcmp(cmd, "spoil-model") && argc == 4)
+        return probe_spoil_model(&p, argv);
+    if (!strcmp(cmd, "status") && argc == 4)
+        return probe_status(&p, argv);
     fprintf(stderr, "executor-probe: bad arguments\n");
     lcm_destroy(p.lcm);
     return 2;
