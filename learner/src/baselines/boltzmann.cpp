@@ -149,25 +149,11 @@ Status solve_finite_horizon(const TabularMdp &mdp, const Eigen::VectorXd &theta,
     return Status::ok();
 }
 
-} // namespace
-
-Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, double beta,
-                       Backup backup, bool gradient, BoltzmannSolution &out) {
-    if (Status st = check_theta(mdp, theta); !st) return st;
-    if (!(beta > 0.0) || !std::isfinite(beta))
-        return Status::invalid("beta must be positive and finite, got " + std::to_string(beta));
-    if (mdp.discount == 1.0) {
-        if (mdp.horizon < 1)
-            return Status::invalid("discount 1 needs a finite horizon (the MDP has none)");
-        return solve_finite_horizon(mdp, theta, beta, backup, gradient, out);
-    }
-    if (!(mdp.discount > 0.0 && mdp.discount < 1.0))
-        return Status::invalid("the Boltzmann solvers need a discount in (0, 1], got " +
-                               std::to_string(mdp.discount));
+/** The policy weights policy iteration starts from: @p out's (warm) when it
+ * fits the MDP, else uniform (kSoft) or greedy on the immediate reward. */
+Eigen::VectorXd start_weight(const TabularMdp &mdp, const Eigen::VectorXd &R, Backup backup,
+                             BoltzmannSolution &out) {
     const int S = mdp.num_states, rows = mdp.num_rows();
-    const double gamma = mdp.discount;
-    const Eigen::VectorXd R = mdp.expected_phi * theta;
-
     const bool warm = out.q.size() == rows && out.log_pi.size() == rows &&
                       static_cast<int>(out.greedy.size()) == S;
     Eigen::VectorXd weight(rows);
@@ -188,6 +174,59 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
             if (out.greedy[s] >= 0) weight[out.greedy[s]] = 1.0;
     }
     if (static_cast<int>(out.greedy.size()) != S) out.greedy.assign(static_cast<size_t>(S), -1);
+    return weight;
+}
+
+/** Right-hand side of policy evaluation under @p weight; with @p entropy the
+ * evaluated stochastic policy's entropy bonus, in reward units. */
+Eigen::VectorXd evaluation_rhs(const TabularMdp &mdp, const Eigen::VectorXd &weight, const Eigen::VectorXd &R,
+                               double beta, bool entropy) {
+    Eigen::VectorXd b = state_sum(mdp, weight, R);
+    if (entropy)
+        for (int s = 0; s < mdp.num_states; ++s)
+            for (int r = mdp.state_row_begin[s]; r < mdp.state_row_begin[s + 1]; ++r)
+                if (weight[r] > 0.0) b[s] -= weight[r] * std::log(weight[r]) / beta;
+    return b;
+}
+
+/** dQ/dtheta and dlog pi/dtheta from @p lu, the factorisation of the policy
+ * (@p weight) that defines dV; out.log_pi must be set. */
+Status derivatives(const TabularMdp &mdp, Eigen::UmfPackLU<ColMatrix> &lu, const Eigen::VectorXd &weight,
+                   double beta, BoltzmannSolution &out) {
+    const int rows = mdp.num_rows();
+    const Eigen::MatrixXd rhs = state_sum(mdp, weight, mdp.expected_phi);
+    const Eigen::MatrixXd dv = lu.solve(rhs);
+    if (!dv.allFinite())
+        return Status::error(ErrorCode::kNumerical, "derivative solve gave non-finite values");
+    out.dq = mdp.expected_phi + mdp.discount * (mdp.P * dv);
+    const Eigen::VectorXd pi = out.log_pi.array().exp();
+    const Eigen::MatrixXd mean_dq = state_sum(mdp, pi, out.dq);
+    out.dlog_pi.resize(rows, mdp.num_features);
+    for (int r = 0; r < rows; ++r)
+        out.dlog_pi.row(r) = beta * (out.dq.row(r) - mean_dq.row(mdp.row_state[r]));
+    return Status::ok();
+}
+
+} // namespace
+
+Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, double beta,
+                       Backup backup, bool gradient, BoltzmannSolution &out) {
+    if (Status st = check_theta(mdp, theta); !st) return st;
+    if (!(beta > 0.0) || !std::isfinite(beta))
+        return Status::invalid("beta must be positive and finite, got " + std::to_string(beta));
+    if (mdp.discount == 1.0) {
+        if (mdp.horizon < 1)
+            return Status::invalid("discount 1 needs a finite horizon (the MDP has none)");
+        return solve_finite_horizon(mdp, theta, beta, backup, gradient, out);
+    }
+    if (!(mdp.discount > 0.0 && mdp.discount < 1.0))
+        return Status::invalid("the Boltzmann solvers need a discount in (0, 1], got " +
+                               std::to_string(mdp.discount));
+    const int S = mdp.num_states, rows = mdp.num_rows();
+    const double gamma = mdp.discount;
+    const Eigen::VectorXd R = mdp.expected_phi * theta;
+
+    Eigen::VectorXd weight = start_weight(mdp, R, backup, out);
 
     // UMFPACK's solve reads the matrix again, so it must outlive every solve.
     ColMatrix m;
@@ -201,14 +240,7 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
         lu.compute(m);
         if (lu.info() != Eigen::Success)
             return Status::error(ErrorCode::kNumerical, "policy evaluation: sparse LU failed");
-        Eigen::VectorXd b = state_sum(mdp, weight, R);
-        if (backup == Backup::kSoft) {
-            // Entropy bonus of the evaluated stochastic policy, in reward units.
-            for (int s = 0; s < S; ++s)
-                for (int r = mdp.state_row_begin[s]; r < mdp.state_row_begin[s + 1]; ++r)
-                    if (weight[r] > 0.0) b[s] -= weight[r] * std::log(weight[r]) / beta;
-        }
-        v = lu.solve(b);
+        v = lu.solve(evaluation_rhs(mdp, weight, R, beta, backup == Backup::kSoft));
         if (!v.allFinite())
             return Status::error(ErrorCode::kNumerical, "policy evaluation gave non-finite values");
         q = R + gamma * (mdp.P * v);
@@ -244,11 +276,7 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
         lu.compute(m);
         if (lu.info() != Eigen::Success)
             return Status::error(ErrorCode::kNumerical, "policy evaluation: sparse LU failed");
-        Eigen::VectorXd b = state_sum(mdp, weight, R);
-        for (int s = 0; s < S; ++s)
-            for (int r = mdp.state_row_begin[s]; r < mdp.state_row_begin[s + 1]; ++r)
-                if (weight[r] > 0.0) b[s] -= weight[r] * std::log(weight[r]) / beta;
-        v = lu.solve(b);
+        v = lu.solve(evaluation_rhs(mdp, weight, R, beta, true));
         q = R + gamma * (mdp.P * v);
     }
     boltzmann_policy(mdp, q, beta, log_pi, nullptr);
@@ -263,17 +291,7 @@ Status solve_boltzmann(const TabularMdp &mdp, const Eigen::VectorXd &theta, doub
     }
     // lu still holds the factorisation of the policy that defines dV (the
     // Boltzmann policy for kSoft, the greedy one for kOptimal).
-    const Eigen::MatrixXd rhs = state_sum(mdp, weight, mdp.expected_phi);
-    const Eigen::MatrixXd dv = lu.solve(rhs);
-    if (!dv.allFinite())
-        return Status::error(ErrorCode::kNumerical, "derivative solve gave non-finite values");
-    out.dq = mdp.expected_phi + gamma * (mdp.P * dv);
-    const Eigen::VectorXd pi = log_pi.array().exp();
-    const Eigen::MatrixXd mean_dq = state_sum(mdp, pi, out.dq);
-    out.dlog_pi.resize(rows, mdp.num_features);
-    for (int r = 0; r < rows; ++r)
-        out.dlog_pi.row(r) = beta * (out.dq.row(r) - mean_dq.row(mdp.row_state[r]));
-    return Status::ok();
+    return derivatives(mdp, lu, weight, beta, out);
 }
 
 Expected<Eigen::MatrixXd> row_counts(const TabularMdp &mdp, const std::vector<Trajectory> &demos) {
