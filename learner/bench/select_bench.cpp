@@ -205,16 +205,30 @@ int usage(int code)
     return code;
 }
 
-} // namespace
-
-int main(int argc, char **argv)
-{
+/** Everything the command line says; experts parsed from experts_s. */
+struct Config {
     std::vector<std::string> starts{"default", "uniform"}, selections{"lambda", "evidence"};
     std::vector<std::string> experts_s{"eps:0", "eps:0.1", "eps:0.2", "beta:5", "beta:20"};
     std::vector<int> steps_l{5, 10, 50}, ns{2, 4, 8, 16, 32, 64};
     int seeds = 5, threads = 1, max_clusters = 6;
     bool per_run = false, oracle = false, grid = false;
     std::map<std::string, double> extra;
+    std::vector<Expert> experts;
+};
+
+/** What every run shares: the MDPs, the true rewards and their policies, the cells. */
+struct Setup {
+    std::vector<TabularMdp> mdps;
+    std::vector<Eigen::VectorXd> truth;
+    std::vector<std::vector<ValueFunction>> vfs;
+    std::vector<Cell> cells;
+};
+
+// The helpers below return an exit code, or kGoOn when main should carry on.
+constexpr int kGoOn = -1;
+
+int parse_args(int argc, char **argv, Config &cfg)
+{
     for (int a = 1; a < argc; ++a) {
         std::string o = argv[a];
         auto val = [&]() -> std::string {
@@ -238,27 +252,27 @@ int main(int argc, char **argv)
             return v;
         };
         if (o == "--starts")
-            starts = split(val());
+            cfg.starts = split(val());
         else if (o == "--experts")
-            experts_s = split(val());
+            cfg.experts_s = split(val());
         else if (o == "--steps")
-            steps_l = ints(val());
+            cfg.steps_l = ints(val());
         else if (o == "--n")
-            ns = ints(val());
+            cfg.ns = ints(val());
         else if (o == "--seeds")
-            seeds = ints(val()).at(0);
+            cfg.seeds = ints(val()).at(0);
         else if (o == "--max-clusters")
-            max_clusters = ints(val()).at(0);
+            cfg.max_clusters = ints(val()).at(0);
         else if (o == "--threads")
-            threads = ints(val()).at(0);
+            cfg.threads = ints(val()).at(0);
         else if (o == "--selection")
-            selections = split(val());
+            cfg.selections = split(val());
         else if (o == "--runs")
-            per_run = true;
+            cfg.per_run = true;
         else if (o == "--oracle")
-            oracle = per_run = true;
+            cfg.oracle = cfg.per_run = true;
         else if (o == "--gridworld")
-            grid = true;
+            cfg.grid = true;
         else if (o == "--param") {
             std::string kv = val();
             size_t eq = kv.find('=');
@@ -268,7 +282,7 @@ int main(int argc, char **argv)
                 std::fprintf(stderr, "memtirl_select_bench: --param wants KEY=NUMBER, got '%s'\n", kv.c_str());
                 return usage(2);
             }
-            extra[kv.substr(0, eq)] = x;
+            cfg.extra[kv.substr(0, eq)] = x;
         } else if (o == "--help" || o == "-h")
             return usage(0);
         else {
@@ -276,8 +290,12 @@ int main(int argc, char **argv)
             return usage(2);
         }
     }
-    std::vector<Expert> experts;
-    for (const std::string &s : experts_s) {
+    return kGoOn;
+}
+
+int parse_experts(Config &cfg)
+{
+    for (const std::string &s : cfg.experts_s) {
         Expert e;
         e.name = s;
         size_t c = s.find(':');
@@ -289,14 +307,19 @@ int main(int argc, char **argv)
             std::fprintf(stderr, "memtirl_select_bench: bad expert '%s'\n", s.c_str());
             return usage(2);
         }
-        experts.push_back(e);
+        cfg.experts.push_back(e);
     }
-    std::vector<TabularMdp> mdps;
-    if (grid) {
-        starts = {"grid"};
-        mdps.push_back(gridworld(0.3));
+    return kGoOn;
+}
+
+/** The MDPs (one per start, or the gridworld), the selections checked, the true rewards, the cells. */
+int make_setup(Config &cfg, Setup &su)
+{
+    if (cfg.grid) {
+        cfg.starts = {"grid"};
+        su.mdps.push_back(gridworld(0.3));
     }
-    for (const std::string &s : grid ? std::vector<std::string>{} : starts) {
+    for (const std::string &s : cfg.grid ? std::vector<std::string>{} : cfg.starts) {
         int mode = s == "default"    ? OM_START_CONVEYOR_EMPTY_LIST
                    : s == "single"   ? OM_START_SINGLE
                    : s == "conveyor" ? OM_START_CONVEYOR
@@ -311,9 +334,9 @@ int main(int argc, char **argv)
             std::fprintf(stderr, "memtirl_select_bench: %s\n", m.error().c_str());
             return 1;
         }
-        mdps.push_back(std::move(*m));
+        su.mdps.push_back(std::move(*m));
     }
-    for (const std::string &s : selections)
+    for (const std::string &s : cfg.selections)
         if (s != "evidence" && s != "lambda") {
             std::fprintf(stderr, "memtirl_select_bench: unknown selection '%s'\n", s.c_str());
             return usage(2);
@@ -321,113 +344,118 @@ int main(int argc, char **argv)
     Expected<std::vector<Behaviour>> bs = load_behaviours("");
     if (!bs)
         return std::fprintf(stderr, "memtirl_select_bench: %s\n", bs.error().c_str()), 1;
-    std::vector<Eigen::VectorXd> truth;
     for (const Behaviour &b : *bs)
-        truth.push_back(b.theta);
-    std::vector<std::vector<ValueFunction>> vfs(mdps.size());
-    for (size_t q = 0; q < mdps.size() && !grid; ++q)
-        for (const Eigen::VectorXd &th : truth)
-            vfs[q].push_back(*optimal_policy(mdps[q], th));
+        su.truth.push_back(b.theta);
+    su.vfs.resize(su.mdps.size());
+    for (size_t q = 0; q < su.mdps.size() && !cfg.grid; ++q)
+        for (const Eigen::VectorXd &th : su.truth)
+            su.vfs[q].push_back(*optimal_policy(su.mdps[q], th));
+    for (int s = 0; s < (int)cfg.starts.size(); ++s)
+        for (int e = 0; e < (int)cfg.experts.size(); ++e)
+            for (int T : cfg.steps_l)
+                for (int n : cfg.ns)
+                    su.cells.push_back({s, e, T, n});
+    return kGoOn;
+}
 
-    std::vector<Cell> cells;
-    for (int s = 0; s < (int)starts.size(); ++s)
-        for (int e = 0; e < (int)experts.size(); ++e)
-            for (int T : steps_l)
-                for (int n : ns)
-                    cells.push_back({s, e, T, n});
-    const int S = static_cast<int>(selections.size());
-    const size_t total = cells.size() * S * seeds;
-    std::vector<RunOut> out(total);
-    std::atomic<size_t> next{0};
-    auto work = [&]() {
-        for (size_t j; (j = next++) < total;) {
-            const Cell &c = cells[j / (S * seeds)];
-            const int sel = static_cast<int>((j / seeds) % S);
-            const int seed = static_cast<int>(j % seeds) + 1;
-            const TabularMdp &m = mdps[c.start];
-            om_rng_t rng;
-            // Same data for every selection rule of a cell and seed.
-            // and for every invocation that contains this cell.
-            uint64_t h = 1469598103934665603ull; // FNV-1a over the cell's description
-            std::string key = starts[c.start] + "/" + experts[c.expert].name + "/" + std::to_string(c.steps) +
-                              "/" + std::to_string(c.n) + "/" + std::to_string(seed);
-            for (char ch : key)
-                h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
-            om_rng_seed(&rng, h);
-            std::vector<Eigen::VectorXd> truth_run = truth;
-            std::vector<ValueFunction> vf_run;
-            if (grid) {
-                truth_run = gridworld_rewards(3, 1000 + static_cast<uint64_t>(seed));
-                for (const Eigen::VectorXd &th : truth_run)
-                    vf_run.push_back(*optimal_policy(m, th));
-            }
-            const std::vector<ValueFunction> &vf = grid ? vf_run : vfs[c.start];
-            const int B = static_cast<int>(truth_run.size());
-            out[j].truth = std::min(B, c.n);
-            std::vector<Trajectory> demos;
-            for (int i = 0; i < c.n; ++i) {
-                int b = i % B;
-                demos.push_back(sample_noisy(m, vf[b], experts[c.expert], c.steps, &rng));
-                demos.back().label = b;
-                demos.back().id = i;
-            }
-            MethodOptions mo;
-            mo.max_clusters = max_clusters;
-            mo.seed = static_cast<uint64_t>(seed);
-            mo.params = extra;
-            mo.params["selection"] = selections[sel] == "evidence" ? 1.0 : 0.0;
-            RunOut &r = out[j];
-            Expected<MemtirlOptions> opt = memtirl_options_from(mo);
-            if (!opt) {
-                r.error = opt.error();
-                continue;
-            }
-            double t0 = thread_cpu();
-            Expected<MultiTaskResult> res = memtirl_learn(m, demos, *opt);
-            r.cpu = thread_cpu() - t0;
-            if (!res) {
-                r.error = res.error();
-                continue;
-            }
-            std::vector<int> labels;
-            for (const Trajectory &t : demos)
-                labels.push_back(t.label);
-            std::vector<Eigen::VectorXd> learned;
-            for (const LearnedBehaviour &lb : res->behaviours)
-                learned.push_back(lb.theta);
-            r.clusters = static_cast<int>(res->behaviours.size());
-            r.objective = res->objective;
-            r.iterations = res->iterations;
-            r.ari = *adjusted_rand_index(labels, res->assignment);
-            Expected<Ile> ile = mean_inverse_learning_error(m, truth_run, labels, learned, res->assignment);
-            if (!ile) {
-                r.error = ile.error();
-                continue;
-            }
-            r.ile = ile->ile;
-            if (oracle) {
-                // The score of the true partition, each true group fitted alone.
-                Expected<double> sc = memtirl_partition_score(m, demos, labels, *opt);
-                if (!sc)
-                    r.error = sc.error();
-                else
-                    r.oracle = *sc;
-            }
-            r.ok = r.error.empty();
-        }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 0; t < std::max(1, threads); ++t)
-        pool.emplace_back(work);
-    for (std::thread &t : pool)
-        t.join();
+/** Fills @p r with the scores of a learned model against the truth (and the oracle's J). */
+void score_run(const Config &cfg, const TabularMdp &m, const std::vector<Eigen::VectorXd> &truth_run,
+               const std::vector<Trajectory> &demos, const MemtirlOptions &opt, const MultiTaskResult &res,
+               RunOut &r)
+{
+    std::vector<int> labels;
+    for (const Trajectory &t : demos)
+        labels.push_back(t.label);
+    std::vector<Eigen::VectorXd> learned;
+    for (const LearnedBehaviour &lb : res.behaviours)
+        learned.push_back(lb.theta);
+    r.clusters = static_cast<int>(res.behaviours.size());
+    r.objective = res.objective;
+    r.iterations = res.iterations;
+    r.ari = *adjusted_rand_index(labels, res.assignment);
+    Expected<Ile> ile = mean_inverse_learning_error(m, truth_run, labels, learned, res.assignment);
+    if (!ile) {
+        r.error = ile.error();
+        return;
+    }
+    r.ile = ile->ile;
+    if (cfg.oracle) {
+        // The score of the true partition, each true group fitted alone.
+        Expected<double> sc = memtirl_partition_score(m, demos, labels, opt);
+        if (!sc)
+            r.error = sc.error();
+        else
+            r.oracle = *sc;
+    }
+    r.ok = r.error.empty();
+}
 
+/** Run @p j: cell j / (selections * seeds), then selection, then seed. */
+RunOut run_one(const Config &cfg, const Setup &su, size_t j)
+{
+    const int S = static_cast<int>(cfg.selections.size()), seeds = cfg.seeds;
+    const Cell &c = su.cells[j / (S * seeds)];
+    const int sel = static_cast<int>((j / seeds) % S);
+    const int seed = static_cast<int>(j % seeds) + 1;
+    const TabularMdp &m = su.mdps[c.start];
+    om_rng_t rng;
+    // Same data for every selection rule of a cell and seed.
+    // and for every invocation that contains this cell.
+    uint64_t h = 1469598103934665603ull; // FNV-1a over the cell's description
+    std::string key = cfg.starts[c.start] + "/" + cfg.experts[c.expert].name + "/" + std::to_string(c.steps) +
+                      "/" + std::to_string(c.n) + "/" + std::to_string(seed);
+    for (char ch : key)
+        h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
+    om_rng_seed(&rng, h);
+    std::vector<Eigen::VectorXd> truth_run = su.truth;
+    std::vector<ValueFunction> vf_run;
+    if (cfg.grid) {
+        truth_run = gridworld_rewards(3, 1000 + static_cast<uint64_t>(seed));
+        for (const Eigen::VectorXd &th : truth_run)
+            vf_run.push_back(*optimal_policy(m, th));
+    }
+    const std::vector<ValueFunction> &vf = cfg.grid ? vf_run : su.vfs[c.start];
+    const int B = static_cast<int>(truth_run.size());
+    RunOut r;
+    r.truth = std::min(B, c.n);
+    std::vector<Trajectory> demos;
+    for (int i = 0; i < c.n; ++i) {
+        int b = i % B;
+        demos.push_back(sample_noisy(m, vf[b], cfg.experts[c.expert], c.steps, &rng));
+        demos.back().label = b;
+        demos.back().id = i;
+    }
+    MethodOptions mo;
+    mo.max_clusters = cfg.max_clusters;
+    mo.seed = static_cast<uint64_t>(seed);
+    mo.params = cfg.extra;
+    mo.params["selection"] = cfg.selections[sel] == "evidence" ? 1.0 : 0.0;
+    Expected<MemtirlOptions> opt = memtirl_options_from(mo);
+    if (!opt) {
+        r.error = opt.error();
+        return r;
+    }
+    double t0 = thread_cpu();
+    Expected<MultiTaskResult> res = memtirl_learn(m, demos, *opt);
+    r.cpu = thread_cpu() - t0;
+    if (!res) {
+        r.error = res.error();
+        return r;
+    }
+    score_run(cfg, m, truth_run, demos, *opt, *res, r);
+    return r;
+}
+
+/** The table (and with --runs the per-run lines); the number of failed runs. */
+int print_table(const Config &cfg, const Setup &su, const std::vector<RunOut> &out)
+{
+    const int S = static_cast<int>(cfg.selections.size()), seeds = cfg.seeds;
     int failed = 0;
     std::printf("%-8s %-9s %5s %4s %-7s %6s %8s %6s %9s %7s\n", "start", "expert", "steps", "N", "select",
                 "=B", "clusters", "ARI", "ILE", "cpu_s");
-    for (size_t ci = 0; ci < cells.size(); ++ci)
+    for (size_t ci = 0; ci < su.cells.size(); ++ci)
         for (int sel = 0; sel < S; ++sel) {
-            const Cell &c = cells[ci];
+            const Cell &c = su.cells[ci];
             int good = 0, ok = 0;
             double cl = 0, ari = 0, ile = 0, cpu = 0;
             for (int sd = 0; sd < seeds; ++sd) {
@@ -443,16 +471,44 @@ int main(int argc, char **argv)
                 ari += r.ari;
                 ile += r.ile;
                 cpu += r.cpu;
-                if (per_run)
+                if (cfg.per_run)
                     std::printf("  run %s %s T=%d N=%d %s seed=%d clusters=%d ari=%.3f ile=%.4g J=%.6g J_true=%.6g it=%d cpu=%.3f\n",
-                                starts[c.start].c_str(), experts[c.expert].name.c_str(), c.steps, c.n,
-                                selections[sel].c_str(), sd + 1, r.clusters, r.ari, r.ile, r.objective, r.oracle, r.iterations, r.cpu);
+                                cfg.starts[c.start].c_str(), cfg.experts[c.expert].name.c_str(), c.steps, c.n,
+                                cfg.selections[sel].c_str(), sd + 1, r.clusters, r.ari, r.ile, r.objective, r.oracle, r.iterations, r.cpu);
             }
             if (!ok)
                 continue;
-            std::printf("%-8s %-9s %5d %4d %-7s %3d/%-2d %8.2f %6.3f %9.4g %7.3f\n", starts[c.start].c_str(),
-                        experts[c.expert].name.c_str(), c.steps, c.n, selections[sel].c_str(), good, ok,
+            std::printf("%-8s %-9s %5d %4d %-7s %3d/%-2d %8.2f %6.3f %9.4g %7.3f\n", cfg.starts[c.start].c_str(),
+                        cfg.experts[c.expert].name.c_str(), c.steps, c.n, cfg.selections[sel].c_str(), good, ok,
                         cl / ok, ari / ok, ile / ok, cpu / ok);
         }
-    return failed ? 1 : 0;
+    return failed;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    Config cfg;
+    Setup su;
+    int rc = parse_args(argc, argv, cfg);
+    if (rc == kGoOn)
+        rc = parse_experts(cfg);
+    if (rc == kGoOn)
+        rc = make_setup(cfg, su);
+    if (rc != kGoOn)
+        return rc;
+    const size_t total = su.cells.size() * cfg.selections.size() * cfg.seeds;
+    std::vector<RunOut> out(total);
+    std::atomic<size_t> next{0};
+    auto work = [&]() {
+        for (size_t j; (j = next++) < total;)
+            out[j] = run_one(cfg, su, j);
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < std::max(1, cfg.threads); ++t)
+        pool.emplace_back(work);
+    for (std::thread &t : pool)
+        t.join();
+    return print_table(cfg, su, out) ? 1 : 0;
 }
