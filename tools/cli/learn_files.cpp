@@ -159,106 +159,140 @@ bool write_model_json(FILE *f, const TabularMdp &mdp, const std::vector<Trajecto
 
 } // namespace
 
-int learn_files_main(int argc, char **argv)
-{
+namespace {
+
+/** What `memtirl learn-files` is told on its command line. */
+struct LfOptions {
     std::string mdp_path, demos_path, method, out_path;
     MethodOptions mo;
+};
+
+int lf_bad(const std::string &what)
+{
+    std::fprintf(stderr, "memtirl learn-files: %s (see memtirl learn-files --help)\n", what.c_str());
+    return kLfUsage;
+}
+
+/** --param KEY=VALUE into @p mo; false (with *code set, the message printed) if malformed. */
+bool lf_param(const char *arg, MethodOptions &mo, int *code)
+{
+    std::string a = arg;
+    size_t eq = a.find('=');
+    char *end = nullptr;
+    if (eq == std::string::npos || eq == 0)
+        return *code = lf_bad("--param needs KEY=VALUE"), false;
+    errno = 0;
+    double x = std::strtod(a.c_str() + eq + 1, &end);
+    if (eq + 1 == a.size() || *end || errno || !std::isfinite(x))
+        return *code = lf_bad("--param " + a + ": the value must be a finite number"), false;
+    mo.params[a.substr(0, eq)] = x;
+    return true;
+}
+
+/** Reads the options into @p o: -1 to go on, otherwise the exit code (the message is printed). */
+int lf_parse_options(int argc, char **argv, LfOptions &o)
+{
     static const struct option longopts[] = {
         {"mdp", required_argument, nullptr, 'm'},          {"demos", required_argument, nullptr, 'd'},
         {"method", required_argument, nullptr, 'M'},       {"out", required_argument, nullptr, 'o'},
         {"param", required_argument, nullptr, 'p'},        {"seed", required_argument, nullptr, 's'},
         {"max-clusters", required_argument, nullptr, 'K'}, {"max-iterations", required_argument, nullptr, 'i'},
         {"help", no_argument, nullptr, 'h'},               {nullptr, 0, nullptr, 0}};
-    auto bad = [](const std::string &what) {
-        std::fprintf(stderr, "memtirl learn-files: %s (see memtirl learn-files --help)\n", what.c_str());
-        return kLfUsage;
-    };
     optind = 1;
-    int c;
+    int c, code = kLfUsage;
     long v;
     while ((c = getopt_long(argc, argv, "h", longopts, nullptr)) != -1) {
         switch (c) {
-        case 'm': mdp_path = optarg; break;
-        case 'd': demos_path = optarg; break;
-        case 'M': method = optarg; break;
-        case 'o': out_path = optarg; break;
-        case 'p': {
-            std::string a = optarg;
-            size_t eq = a.find('=');
-            char *end = nullptr;
-            if (eq == std::string::npos || eq == 0)
-                return bad("--param needs KEY=VALUE");
-            errno = 0;
-            double x = std::strtod(a.c_str() + eq + 1, &end);
-            if (eq + 1 == a.size() || *end || errno || !std::isfinite(x))
-                return bad("--param " + a + ": the value must be a finite number");
-            mo.params[a.substr(0, eq)] = x;
+        case 'm': o.mdp_path = optarg; break;
+        case 'd': o.demos_path = optarg; break;
+        case 'M': o.method = optarg; break;
+        case 'o': o.out_path = optarg; break;
+        case 'p':
+            if (!lf_param(optarg, o.mo, &code))
+                return code;
             break;
-        }
         case 's':
             if (!lf_parse_int(optarg, 0, 2147483647L, v))
-                return bad("--seed must be an integer in 0..2147483647");
-            mo.seed = static_cast<uint64_t>(v);
+                return lf_bad("--seed must be an integer in 0..2147483647");
+            o.mo.seed = static_cast<uint64_t>(v);
             break;
         case 'K':
             if (!lf_parse_int(optarg, 1, 16, v))
-                return bad("--max-clusters must be in 1..16");
-            mo.max_clusters = static_cast<int>(v);
+                return lf_bad("--max-clusters must be in 1..16");
+            o.mo.max_clusters = static_cast<int>(v);
             break;
         case 'i':
             if (!lf_parse_int(optarg, 0, 100000000L, v))
-                return bad("--max-iterations must be in 0..100000000");
-            mo.max_iterations = static_cast<int>(v);
+                return lf_bad("--max-iterations must be in 0..100000000");
+            o.mo.max_iterations = static_cast<int>(v);
             break;
         case 'h': lf_usage(stdout); return kLfOk;
         default: lf_usage(stderr); return kLfUsage;
         }
     }
     if (optind < argc)
-        return bad(std::string("unexpected argument '") + argv[optind] + "'");
-    if (mdp_path.empty() || demos_path.empty() || method.empty() || out_path.empty())
-        return bad("--mdp, --demos, --method and --out are required");
-    std::unique_ptr<Method> m = make_method(method);
-    if (!m)
-        return bad("unknown method '" + method + "'");
+        return lf_bad(std::string("unexpected argument '") + argv[optind] + "'");
+    if (o.mdp_path.empty() || o.demos_path.empty() || o.method.empty() || o.out_path.empty())
+        return lf_bad("--mdp, --demos, --method and --out are required");
+    return -1;
+}
 
-    auto t0 = Clock::now();
-    Expected<TabularMdp> mdp = load_mdp(mdp_path);
-    if (!mdp) {
-        std::fprintf(stderr, "memtirl learn-files: %s\n", mdp.error().c_str());
-        return mt_input_readable("memtirl learn-files", "--mdp", mdp_path.c_str()) != MT_EXIT_OK ? kLfNoInput : kLfData;
-    }
-    Expected<std::vector<Trajectory>> demos = load_trajectories(demos_path, *mdp);
-    if (!demos) {
-        std::fprintf(stderr, "memtirl learn-files: %s\n", demos.error().c_str());
-        return mt_input_readable("memtirl learn-files", "--demos", demos_path.c_str()) != MT_EXIT_OK ? kLfNoInput : kLfData;
-    }
-    for (Trajectory &t : *demos)
-        t.label = -1; // labels are for evaluation only
-    const double load_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    t0 = Clock::now();
-    Expected<MultiTaskResult> res = m->learn(*mdp, *demos, mo, {});
-    const double learn_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (!res) {
-        std::fprintf(stderr, "memtirl learn-files: %s: %s\n", method.c_str(), res.error().c_str());
-        return res.status().code() == ErrorCode::kInvalidArgument ? kLfUsage : kLfFailed;
-    }
-    if (out_path == "-")
-        return write_model_json(stdout, *mdp, *demos, *res, method, mo.seed, load_s, learn_s) ? kLfOk : kLfIo;
-    const std::string tmp = out_path + ".tmp";
+/** The model as JSON on stdout (--out -) or, through a temporary file, at --out; the exit code. */
+int lf_write(const LfOptions &o, const TabularMdp &mdp, const std::vector<Trajectory> &demos,
+             const MultiTaskResult &res, double load_s, double learn_s)
+{
+    if (o.out_path == "-")
+        return write_model_json(stdout, mdp, demos, res, o.method, o.mo.seed, load_s, learn_s) ? kLfOk : kLfIo;
+    const std::string tmp = o.out_path + ".tmp";
     FILE *f = std::fopen(tmp.c_str(), "w");
     if (!f) {
         std::fprintf(stderr, "memtirl learn-files: cannot create %s: %s\n", tmp.c_str(), std::strerror(errno));
         return kLfCantCreate;
     }
-    bool ok = write_model_json(f, *mdp, *demos, *res, method, mo.seed, load_s, learn_s);
+    bool ok = write_model_json(f, mdp, demos, res, o.method, o.mo.seed, load_s, learn_s);
     ok = std::fclose(f) == 0 && ok;
-    if (!ok || std::rename(tmp.c_str(), out_path.c_str()) != 0) {
-        std::fprintf(stderr, "memtirl learn-files: cannot write %s: %s\n", out_path.c_str(), std::strerror(errno));
+    if (!ok || std::rename(tmp.c_str(), o.out_path.c_str()) != 0) {
+        std::fprintf(stderr, "memtirl learn-files: cannot write %s: %s\n", o.out_path.c_str(), std::strerror(errno));
         std::remove(tmp.c_str());
         return kLfIo;
     }
     std::fprintf(stderr, "memtirl learn-files: %s found %zu behaviours in %zu demonstrations (%.3f s); wrote %s\n",
-                 method.c_str(), res->behaviours.size(), demos->size(), learn_s, out_path.c_str());
+                 o.method.c_str(), res.behaviours.size(), demos.size(), learn_s, o.out_path.c_str());
     return kLfOk;
+}
+
+} // namespace
+
+int learn_files_main(int argc, char **argv)
+{
+    LfOptions o;
+    const int parsed = lf_parse_options(argc, argv, o);
+    if (parsed >= 0)
+        return parsed;
+    std::unique_ptr<Method> m = make_method(o.method);
+    if (!m)
+        return lf_bad("unknown method '" + o.method + "'");
+
+    auto t0 = Clock::now();
+    Expected<TabularMdp> mdp = load_mdp(o.mdp_path);
+    if (!mdp) {
+        std::fprintf(stderr, "memtirl learn-files: %s\n", mdp.error().c_str());
+        return mt_input_readable("memtirl learn-files", "--mdp", o.mdp_path.c_str()) != MT_EXIT_OK ? kLfNoInput : kLfData;
+    }
+    Expected<std::vector<Trajectory>> demos = load_trajectories(o.demos_path, *mdp);
+    if (!demos) {
+        std::fprintf(stderr, "memtirl learn-files: %s\n", demos.error().c_str());
+        return mt_input_readable("memtirl learn-files", "--demos", o.demos_path.c_str()) != MT_EXIT_OK ? kLfNoInput : kLfData;
+    }
+    for (Trajectory &t : *demos)
+        t.label = -1; // labels are for evaluation only
+    const double load_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    t0 = Clock::now();
+    Expected<MultiTaskResult> res = m->learn(*mdp, *demos, o.mo, {});
+    const double learn_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!res) {
+        std::fprintf(stderr, "memtirl learn-files: %s: %s\n", o.method.c_str(), res.error().c_str());
+        return res.status().code() == ErrorCode::kInvalidArgument ? kLfUsage : kLfFailed;
+    }
+    return lf_write(o, *mdp, *demos, *res, load_s, learn_s);
 }
