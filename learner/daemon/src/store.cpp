@@ -87,20 +87,6 @@ void sync_dir_of(const std::string &path)
     }
 }
 
-/** Reads exactly @p n bytes at @p off; false on error or end of file. */
-bool pread_all(int fd, uint8_t *p, size_t n, uint64_t off)
-{
-    while (n > 0) {
-        ssize_t r = ::pread(fd, p, n, off_t(off));
-        if (r < 0 && errno == EINTR) continue;
-        if (r <= 0) return false;
-        p += r;
-        n -= size_t(r);
-        off += uint64_t(r);
-    }
-    return true;
-}
-
 /** Copies [from, to) of @p fd into a new file @p dest in bounded chunks. */
 bool copy_range(int fd, uint64_t from, uint64_t to, const std::string &dest)
 {
@@ -110,7 +96,7 @@ bool copy_range(int fd, uint64_t from, uint64_t to, const std::string &dest)
     bool ok = true;
     for (uint64_t pos = from; ok && pos < to;) {
         const size_t n = size_t(std::min<uint64_t>(buf.size(), to - pos));
-        ok = pread_all(fd, buf.data(), n, pos) && write_all(out, buf.data(), n, dest);
+        ok = mirror::read_at(fd, buf.data(), n, pos) && write_all(out, buf.data(), n, dest);
         pos += n;
     }
     ok = ok && fsync(out) == 0;
@@ -178,13 +164,13 @@ Probe probe_record(int fd, uint64_t pos, uint64_t file_size, uint32_t *type,
     const uint64_t left = file_size - pos;
     if (left < kRecordHeaderBytes) return Probe::kTornHeader;
     uint8_t h[kRecordHeaderBytes];
-    if (!pread_all(fd, h, sizeof h, pos)) return Probe::kIoError;
+    if (!mirror::read_at(fd, h, sizeof h, pos)) return Probe::kIoError;
     const uint32_t magic = get32(h), t = get32(h + 4), len = get32(h + 8), crc = get32(h + 12);
     if (magic != kRecordMagic) return Probe::kBadMagic;
     if (len > kMaxRecordPayload) return Probe::kTooLong;
     if (left - kRecordHeaderBytes < len) return Probe::kTornPayload;
     payload.resize(len);
-    if (len > 0 && !pread_all(fd, payload.data(), len, pos + kRecordHeaderBytes)) return Probe::kIoError;
+    if (len > 0 && !mirror::read_at(fd, payload.data(), len, pos + kRecordHeaderBytes)) return Probe::kIoError;
     if (record_crc(t, len, payload.data()) != crc) return Probe::kBadCrc;
     *type = t;
     return Probe::kOk;
@@ -201,14 +187,14 @@ std::string describe(Probe p, int fd, uint64_t pos, uint64_t file_size)
     case Probe::kBadMagic: std::snprintf(why, sizeof why, "bad record magic at offset %llu", at); break;
     case Probe::kTooLong: {
         uint8_t h[12] = {};
-        pread_all(fd, h, sizeof h, pos);
+        mirror::read_at(fd, h, sizeof h, pos);
         std::snprintf(why, sizeof why, "record length %u at offset %llu exceeds %u", get32(h + 8), at,
                       kMaxRecordPayload);
         break;
     }
     case Probe::kTornPayload: {
         uint8_t h[12] = {};
-        pread_all(fd, h, sizeof h, pos);
+        mirror::read_at(fd, h, sizeof h, pos);
         std::snprintf(why, sizeof why, "torn record at offset %llu: %llu of %u payload bytes", at,
                       left - kRecordHeaderBytes, get32(h + 8));
         break;
@@ -230,7 +216,7 @@ bool scan_magic(int fd, uint64_t from, uint64_t to, F each)
     uint64_t pos = from;
     while (pos + 4 <= to) {
         const size_t n = size_t(std::min<uint64_t>(buf.size(), to - pos));
-        if (!pread_all(fd, buf.data(), n, pos)) return false;
+        if (!mirror::read_at(fd, buf.data(), n, pos)) return false;
         for (size_t i = 0; i + 4 <= n; ++i)
             if (std::memcmp(buf.data() + i, kMagicBytes, 4) == 0 && !each(pos + i)) return true;
         if (n < 4) break;
@@ -257,7 +243,7 @@ bool count_records(int fd, uint64_t start, uint64_t end, size_t *count)
         return false;
     for (auto it = starts.begin(); it != starts.end(); ++it) {
         uint8_t h[12];
-        if (*it + sizeof h > end || !pread_all(fd, h, sizeof h, *it)) continue;
+        if (*it + sizeof h > end || !mirror::read_at(fd, h, sizeof h, *it)) continue;
         if (get32(h) != kRecordMagic || get32(h + 8) > kMaxRecordPayload) continue;
         const uint64_t next = *it + kRecordHeaderBytes + get32(h + 8);
         if (next < end) starts.insert(next); // greater than *it: visited later
@@ -290,17 +276,17 @@ bool same_damage(const std::string &path, int fd, const std::vector<Span> &spans
     int in = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (in < 0) return false;
     uint8_t h[kDamageHeaderBytes];
-    bool same = pread_all(in, h, sizeof h, 0) && std::memcmp(h, kDamageMagic, 8) == 0 &&
+    bool same = mirror::read_at(in, h, sizeof h, 0) && std::memcmp(h, kDamageMagic, 8) == 0 &&
                 get64(h + 16) == spans.size();
     uint64_t pos = kDamageHeaderBytes;
     std::vector<uint8_t> a(64 * 1024), b(64 * 1024);
     for (size_t i = 0; same && i < spans.size(); ++i) {
         uint8_t r[16];
-        same = pread_all(in, r, sizeof r, pos) && get64(r) == spans[i].offset && get64(r + 8) == spans[i].length;
+        same = mirror::read_at(in, r, sizeof r, pos) && get64(r) == spans[i].offset && get64(r + 8) == spans[i].length;
         pos += sizeof r;
         for (uint64_t off = spans[i].offset, end = off + spans[i].length; same && off < end;) {
             const size_t n = size_t(std::min<uint64_t>(a.size(), end - off));
-            same = pread_all(in, a.data(), n, pos) && pread_all(fd, b.data(), n, off) &&
+            same = mirror::read_at(in, a.data(), n, pos) && mirror::read_at(fd, b.data(), n, off) &&
                    std::memcmp(a.data(), b.data(), n) == 0;
             off += n;
             pos += n;
@@ -358,7 +344,7 @@ Status write_damage_file(int fd, const std::string &dir, const std::vector<Span>
         w = write_all(out, r, sizeof r, dpath);
         for (uint64_t pos = spans[i].offset, end = pos + spans[i].length; w && pos < end;) {
             const size_t n = size_t(std::min<uint64_t>(buf.size(), end - pos));
-            if (!pread_all(fd, buf.data(), n, pos)) w = io_error("read for", dpath);
+            if (!mirror::read_at(fd, buf.data(), n, pos)) w = io_error("read for", dpath);
             else w = write_all(out, buf.data(), n, dpath);
             pos += n;
         }
@@ -436,7 +422,7 @@ Status RecordLog::open(const std::string &path, const Visitor &visit, LoadReport
     const uint64_t file_size = uint64_t(sb.st_size);
     uint8_t head[sizeof kStoreMagic] = {};
     const size_t head_n = size_t(std::min<uint64_t>(file_size, sizeof kStoreMagic));
-    if (head_n > 0 && !pread_all(fd, head, head_n, 0)) return fail(io_error("read", path));
+    if (head_n > 0 && !mirror::read_at(fd, head, head_n, 0)) return fail(io_error("read", path));
     if (std::memcmp(head, kStoreMagic, head_n) != 0)
         return fail(Status::error(memtirl::learner::ErrorCode::kInvalidArgument, // data, not I/O: exit 65
                                   path + " is not a memtirl store (bad magic)"));
@@ -536,7 +522,7 @@ Status RecordLog::copy_spans(const std::vector<Span> &spans, int out, const std:
     for (const Span &s : spans) {
         for (uint64_t pos = s.offset, end = s.offset + s.length; pos < end;) {
             const size_t n = size_t(std::min<uint64_t>(buf.size(), end - pos));
-            if (!pread_all(fd_, buf.data(), n, pos)) return io_error("read", path_);
+            if (!mirror::read_at(fd_, buf.data(), n, pos)) return io_error("read", path_);
             Status w = write_all(out, buf.data(), n, dest);
             if (!w) return w;
             pos += n;
@@ -636,7 +622,7 @@ Status IdMark::open(const std::string &path, bool *damaged)
     }
     uint8_t buf[2 * kSlotBytes] = {};
     const size_t have = size_t(std::min<uint64_t>(uint64_t(sb.st_size), sizeof buf));
-    if (have > 0 && !pread_all(fd, buf, have, 0)) {
+    if (have > 0 && !mirror::read_at(fd, buf, have, 0)) {
         Status st = io_error("read", path);
         ::close(fd);
         return st;
@@ -714,7 +700,7 @@ void DemoStore::scan_damage_files(const std::string &dir)
         const std::string p = dir + "/" + e->d_name;
         int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
         uint8_t h[kDamageHeaderBytes];
-        if (fd >= 0 && pread_all(fd, h, sizeof h, 0) && std::memcmp(h, kDamageMagic, 8) == 0) {
+        if (fd >= 0 && mirror::read_at(fd, h, sizeof h, 0) && std::memcmp(h, kDamageMagic, 8) == 0) {
             lost_records_ += get64(h + 8);
             damaged_bytes_ += get64(h + 24);
         } else {

@@ -13,9 +13,7 @@
 
 namespace memtirl::daemon::mirror {
 
-namespace {
-
-bool pread_all(int fd, uint8_t *p, size_t n, uint64_t off)
+bool read_at(int fd, uint8_t *p, size_t n, uint64_t off)
 {
     while (n > 0) {
         ssize_t r = ::pread(fd, p, n, off_t(off));
@@ -27,8 +25,6 @@ bool pread_all(int fd, uint8_t *p, size_t n, uint64_t off)
     }
     return true;
 }
-
-} // namespace
 
 bool write_at(int fd, const uint8_t *p, size_t n, uint64_t off)
 {
@@ -45,8 +41,6 @@ bool write_at(int fd, const uint8_t *p, size_t n, uint64_t off)
 
 namespace {
 
-bool pwrite_all(int fd, const uint8_t *p, size_t n, uint64_t off) { return write_at(fd, p, n, off); }
-
 uint32_t le32(const uint8_t *p)
 {
     return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
@@ -60,13 +54,13 @@ Rec read_record(int fd, uint64_t pos, uint64_t size, std::vector<uint8_t> &buf)
 {
     if (pos >= size || size - pos < kRecordHeaderBytes) return Rec::kInvalid;
     uint8_t h[kRecordHeaderBytes];
-    if (!pread_all(fd, h, sizeof h, pos)) return Rec::kIoError;
+    if (!read_at(fd, h, sizeof h, pos)) return Rec::kIoError;
     const uint32_t len = le32(h + 8);
     if (le32(h) != kRecordMagic || len > kMaxRecordPayload || size - pos - kRecordHeaderBytes < len)
         return Rec::kInvalid;
     buf.resize(kRecordHeaderBytes + len);
     std::memcpy(buf.data(), h, sizeof h);
-    if (len > 0 && !pread_all(fd, buf.data() + kRecordHeaderBytes, len, pos + kRecordHeaderBytes))
+    if (len > 0 && !read_at(fd, buf.data() + kRecordHeaderBytes, len, pos + kRecordHeaderBytes))
         return Rec::kIoError;
     const uint32_t crc = crc32(crc32(0, h + 4, 8), buf.data() + kRecordHeaderBytes, len);
     return crc == le32(h + 12) ? Rec::kValid : Rec::kInvalid;
@@ -81,7 +75,7 @@ uint64_t size_of(int fd)
 bool has_magic(int fd, uint64_t size)
 {
     uint8_t m[sizeof kStoreMagic];
-    return size >= sizeof m && pread_all(fd, m, sizeof m, 0) && std::memcmp(m, kStoreMagic, sizeof m) == 0;
+    return size >= sizeof m && read_at(fd, m, sizeof m, 0) && std::memcmp(m, kStoreMagic, sizeof m) == 0;
 }
 
 void sync_dir_of(const std::string &path)
@@ -113,7 +107,7 @@ bool reconcile(int log_fd, int mirror_fd, Pass *out)
     // can be restored from it (damage at the very start).
     if (!has_magic(mirror_fd, mirror_size)) return finish(true);
     if (!has_magic(log_fd, log_size)) {
-        if (!pwrite_all(log_fd, reinterpret_cast<const uint8_t *>(kStoreMagic), sizeof kStoreMagic, 0))
+        if (!write_at(log_fd, reinterpret_cast<const uint8_t *>(kStoreMagic), sizeof kStoreMagic, 0))
             return finish(false);
         log_written = true;
     }
@@ -131,7 +125,7 @@ bool reconcile(int log_fd, int mirror_fd, Pass *out)
         }
         if (in_log == Rec::kValid) {
             if (in_mirror != Rec::kValid || a != b) {
-                if (!pwrite_all(mirror_fd, a.data(), a.size(), pos)) {
+                if (!write_at(mirror_fd, a.data(), a.size(), pos)) {
                     pass.problem = std::string("writing the mirror: ") + std::strerror(errno);
                     break;
                 }
@@ -140,7 +134,7 @@ bool reconcile(int log_fd, int mirror_fd, Pass *out)
             }
             pos += a.size();
         } else if (in_mirror == Rec::kValid) {
-            if (!pwrite_all(log_fd, b.data(), b.size(), pos)) return finish(false);
+            if (!write_at(log_fd, b.data(), b.size(), pos)) return finish(false);
             log_written = true;
             if (pass.log_repaired++ == 0) pass.first_repair = pos;
             pos += b.size();
@@ -176,7 +170,7 @@ int attach(int log_fd, const std::string &log_path, uint64_t size, int mirror_fd
     bool ok = true;
     for (uint64_t pos = 0; ok && pos < size;) {
         const size_t n = size_t(std::min<uint64_t>(buf.size(), size - pos));
-        ok = pread_all(log_fd, buf.data(), n, pos) && pwrite_all(out, buf.data(), n, pos);
+        ok = read_at(log_fd, buf.data(), n, pos) && write_at(out, buf.data(), n, pos);
         pos += n;
     }
     ok = ok && fsync(out) == 0 && ::rename(tmp.c_str(), path.c_str()) == 0;

@@ -13,6 +13,9 @@ namespace memtirl::daemon::mirror {
 
 inline std::string path_of(const std::string &log_path) { return log_path + ".mirror"; }
 
+/** pread of exactly @p n bytes at @p off (false on error, errno set, or end of file). */
+bool read_at(int fd, uint8_t *p, size_t n, uint64_t off);
+
 /** pwrite of all @p n bytes at @p off (false with errno set on error). */
 bool write_at(int fd, const uint8_t *p, size_t n, uint64_t off);
 
