@@ -4,7 +4,7 @@
 Subscribes to LEARNER_STATUS and LEARNED_MODEL, sends one LEARN_REQUEST when
 the daemon's first status arrives, prints the daemon's progress, and prints the
 model answering this request. Every message is signed and every received one
-verified (HMAC trailer, replay window, wire check) by memtirl.bus, like the C
+verified (XChaCha20-Poly1305 trailer, replay window, wire check) by memtirl.bus, like the C
 processes do.
 
 usage: lcm_learn_request.py [--lcm-url URL] [--key-file FILE | --no-auth]
